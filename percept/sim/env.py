@@ -18,7 +18,7 @@ import numpy as np
 from percept.geometry.se3 import inv_pose, make_pose, random_pose_perturbation
 from percept.geometry.so3 import euler_xyz_to_mat, mat_to_quat, quat_to_mat, rot_y, rot_z
 from percept.sim.observation import CameraCalib, CameraImage, Command, Info, Observation
-from percept.sim.success import is_seated, seat_errors
+from percept.sim.success import is_seated, penetration_limit, seat_errors
 from percept.sim.randomize import Appearance, randomize_appearance
 from percept.sim.render import DepthNoise, SceneRenderer
 from percept.sim.robot import FloatingEndEffector
@@ -70,7 +70,10 @@ class EnvConfig:
     that (world) camera and mapped through its *believed* calibration, so calibration
     noise corrupts it as it would on a real cell (Insert-One's T_BC noise study).
     settle_s: time the gripper closes before the episode starts (s). appearance: if set,
-    table texture, colours and lighting are randomized at each reset (seeded)."""
+    table texture, colours and lighting are randomized at each reset (seeded).
+    receptacle_yaw: (rad) the receptacle stands rotated by this angle about its own z axis
+    while T_BH_prior (and the in-hand start pose) still assume the configured pose: it
+    was moved after it was last located. A controller cannot read this from T_BE."""
 
     scene: SceneConfig = field(default_factory=SceneConfig)
     control_hz: float = 20.0
@@ -86,6 +89,7 @@ class EnvConfig:
     receptacle_motion: ReceptacleMotion | None = None
     settle_s: float = 0.3
     appearance: Appearance | None = None
+    receptacle_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         if self.control_hz <= 0 or self.chunk_steps < 1:
@@ -127,7 +131,7 @@ class InsertionEnv:
         self.rngs: dict[str, np.random.Generator] = {}
         self._target = np.eye(4)
         self._gripper = 0.0
-        self._peak_force = 0.0
+        self._peak_force = self._peak_pen = 0.0
         self._T_BH0 = np.eye(4)
         self._base_rgba = self.model.geom_rgba.copy()
 
@@ -152,13 +156,14 @@ class InsertionEnv:
         self.rng = self.rngs["runtime"]
         cfg, m, d = self.cfg, self.model, self.data
         mujoco.mj_resetData(m, d)
-        self._T_BH0 = self.nominal_receptacle_pose()
+        T_BH_nominal = self.nominal_receptacle_pose()
+        self._T_BH0 = T_BH_nominal @ make_pose(rot_z(cfg.receptacle_yaw))
         self._set_receptacle(self._T_BH0)
         self._place_distractors()
         if cfg.appearance is not None and randomize_appearance(m, self.rngs["appearance"], cfg.appearance, self._base_rgba):
             self.renderer.upload_textures()
         self._calib = self._noisy_calibration()
-        self._prior = self._T_BH0 @ random_pose_perturbation(self.rngs["prior"], *cfg.prior_sigma)
+        self._prior = T_BH_nominal @ random_pose_perturbation(self.rngs["prior"], *cfg.prior_sigma)
         if cfg.prior_camera is not None:
             cal = self._calib.get(cfg.prior_camera)
             if cal is None or cal.mount != "world":
@@ -168,9 +173,9 @@ class InsertionEnv:
         grasp = self.part.grasp
         if cfg.scene.object_start == "in_hand":
             dx, dy, dz, dyaw = cfg.start_offset
-            T_BE = self.pre_insertion_pose(self._T_BH0)
+            T_BE = self.pre_insertion_pose(T_BH_nominal)
             # Yaw about the hole's vertical axis, then translate (world frame).
-            axis = make_pose(t=self._T_BH0[:3, 3])
+            axis = make_pose(t=T_BH_nominal[:3, 3])
             T_BE = make_pose(t=[dx, dy, dz]) @ axis @ make_pose(rot_z(dyaw)) @ inv_pose(axis) @ T_BE
             r = self.rngs["in_hand"]
             st, sr = cfg.in_hand_sigma
@@ -185,11 +190,11 @@ class InsertionEnv:
             self._set_object(make_pose(rot_z(0.0), [0.15, -0.1, 0.0005]))
             self._target, self._gripper = T_BE, 2 * 0.05
         mujoco.mj_forward(m, d)
-        self._peak_force = 0.0
+        self._peak_force = self._peak_pen = 0.0
         n_settle = int(round(cfg.settle_s / m.opt.timestep))
         self._advance(self._target, self._target, self._gripper, n_settle)
         d.time = 0.0
-        self._peak_force = 0.0
+        self._peak_force = self._peak_pen = 0.0
         return self.observe()
 
     def step(self, cmd: Command) -> Observation:
@@ -225,6 +230,7 @@ class InsertionEnv:
                 bad = [mujoco.mjtWarning(i).name for i in np.flatnonzero(d.warning.number)]
                 raise SimulationError(f"simulation diverged at t={d.time:.3f}s (warnings: {bad or 'NaN state'})")
             self._peak_force = max(self._peak_force, self._object_contact_force())
+            self._peak_pen = max(self._peak_pen, self._object_receptacle_penetration())
 
     # --- state helpers ---------------------------------------------------------
     def _set_receptacle(self, T_BH: np.ndarray) -> None:
@@ -269,6 +275,18 @@ class InsertionEnv:
                 T_EC = inv_pose(self.ee.pose()) @ T_BC
                 out[cam.name] = CameraCalib(K, "hand", T_EC=T_EC @ noise)
         return out
+
+    def _object_receptacle_penetration(self) -> float:
+        """Deepest current object-receptacle contact penetration (m, >= 0)."""
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return 0.0
+        geoms = d.contact.geom[:n]
+        pair = (self._is_obj_geom[geoms].any(axis=1) & self._is_rec_geom[geoms].any(axis=1))
+        if not pair.any():
+            return 0.0
+        return float(max(0.0, -d.contact.dist[:n][pair].min()))
 
     def _object_contact_force(self) -> float:
         """Sum of contact normal forces on the object from everything but the pads (N)."""
@@ -317,15 +335,12 @@ class InsertionEnv:
         geoms = d.contact.geom[: d.ncon]
         pads = np.isin(geoms, self.pad_geoms).any(axis=1) & np.isin(geoms, self.obj_geoms).any(axis=1)
         pad_ids = set(geoms[pads].ravel().tolist()) & set(self.pad_geoms.tolist())
-        dist = d.contact.dist[: d.ncon]
-        # Penetration between the object and the receptacle (finger pads are soft on purpose).
-        rec = self._is_rec_geom[geoms].any(axis=1) & self._is_obj_geom[geoms].any(axis=1) if d.ncon else []
-        dist = dist[rec] if d.ncon else dist
         return Info(
             t=float(d.time), T_BO=T_BO, T_BH=T_BH, T_BE=self.ee.pose(), T_HO=T_HO,
             depth_remaining=depth, lateral_error=lateral, tilt_error=tilt, yaw_error=yaw,
             seated=is_seated(self.part, T_HO), n_contacts=int(d.ncon),
-            max_penetration=float(max(0.0, -dist.min())) if len(dist) else 0.0,
+            max_penetration=self._object_receptacle_penetration(), peak_penetration=self._peak_pen,
+            physics_violation=self._peak_pen > penetration_limit(self.part),
             object_contact_force=self._object_contact_force(), peak_contact_force=self._peak_force,
             finger_contact=len(pad_ids) == 2,
         )

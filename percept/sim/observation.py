@@ -71,7 +71,9 @@ class Info:
     yaw_error: float  # rad about H's z, modulo the part's symmetry
     seated: bool
     n_contacts: int
-    max_penetration: float  # m, deepest object-receptacle contact
+    max_penetration: float  # m, deepest object-receptacle contact now
+    peak_penetration: float  # m, deepest object-receptacle contact over the episode so far
+    physics_violation: bool  # peak_penetration above the part's honesty limit (see percept.sim.success)
     object_contact_force: float  # N, sum of normal forces on the object except the grip
     peak_contact_force: float  # N, max over the episode so far
     finger_contact: bool  # both pads touch the object

@@ -7,6 +7,17 @@ from percept.geometry.se3 import inv_pose
 from percept.sim.parts import PartPair
 
 
+#: Contacts are rated rigid to this much penetration (m) under a 40 N press (tests/sim).
+RATED_PENETRATION = 0.05e-3
+
+
+def penetration_limit(part: PartPair) -> float:
+    """Honesty limit (m): an episode whose object-receptacle penetration ever exceeds this
+    fails as a physics violation. Twice the rated rigidity (0.1 mm), and never more than half
+    the clearance: past that a rigid part could not be where the soft contact let it go."""
+    return min(2 * RATED_PENETRATION, 0.5 * part.clearance)
+
+
 def seat_errors(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float, float]:
     """(depth_remaining m, lateral m, tilt rad, yaw rad) of ``T_HO`` against the seated pose."""
     T_err = inv_pose(part.T_HO_seated) @ T_HO  # object pose in the seated-object frame

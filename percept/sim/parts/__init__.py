@@ -54,7 +54,7 @@ from __future__ import annotations
 import inspect
 from typing import Callable
 
-from percept.sim.parts.base import CLASS_IDS, Grasp, PartBody, PartError, PartPair, Primitive, VisualMesh
+from percept.sim.parts.base import CLASS_IDS, Grasp, Mating, PartBody, PartError, PartPair, Primitive, VisualMesh
 from percept.sim.parts import connectors, dlr, dsub, gear, ring, user
 
 PART_BUILDERS: dict[str, Callable[..., PartPair]] = {
@@ -95,5 +95,5 @@ def make_part(name: str, **dims) -> PartPair:
     return builder(**dims)
 
 
-__all__ = ["CLASS_IDS", "Grasp", "PartBody", "PartError", "PartPair", "Primitive", "VisualMesh",
+__all__ = ["CLASS_IDS", "Grasp", "Mating", "PartBody", "PartError", "PartPair", "Primitive", "VisualMesh",
            "PART_BUILDERS", "make_part", "part_names", "register_part"]

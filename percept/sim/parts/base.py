@@ -115,6 +115,36 @@ class Grasp:
 
 
 @dataclass
+class Mating:
+    """Rigid 2-D cross-sections of the mating surfaces, in frame H's xy plane (m).
+
+    peg: CCW (N, 2) polygons of the part that goes *in* (a plug's shell, a peg, or a
+      shaft when the object is a gear), as they lie in H when seated.
+    hole: CCW (N, 2) polygons of the openings it goes into (pocket, slots, bore).
+    moving: "peg" when the object carries the peg outlines (a plug into a socket),
+      "hole" when it carries the hole (a gear's bore onto a fixed shaft).
+
+    The success test maps the moving outlines by the object's in-plane error (dx, dy,
+    yaw) and requires the pegs to lie inside the holes (to a tolerance far below the
+    clearance): a seated pose never needs rigid overlap. The rigid lateral and yaw
+    limits reported with each part come from the same outlines.
+    """
+
+    peg: list[np.ndarray]
+    hole: list[np.ndarray]
+    moving: str = "peg"
+
+    def __post_init__(self) -> None:
+        if self.moving not in ("peg", "hole"):
+            raise PartError(f"Mating.moving must be 'peg' or 'hole', got {self.moving!r}")
+        self.peg = [np.asarray(p, float) for p in self.peg]
+        self.hole = [np.asarray(h, float) for h in self.hole]
+        for poly in (*self.peg, *self.hole):
+            if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
+                raise PartError(f"Mating outlines must be (N>=3, 2) arrays, got {poly.shape}")
+
+
+@dataclass
 class PartPair:
     """An insertion object, its receptacle and how they mate.
 
@@ -131,6 +161,7 @@ class PartPair:
     depth_tol, lateral_tol, angle_tol: success tolerances (m, m, rad) on the
       seated pose, checked by :func:`percept.sim.env.is_seated` only.
     footprint: (2,) half extents in x, y of the receptacle on the table (m).
+    mating: rigid 2-D outlines of peg and hole (:class:`Mating`) for the success test.
     """
 
     name: str
@@ -149,6 +180,7 @@ class PartPair:
     angle_tol: float = np.deg2rad(3.0)
     params: dict = field(default_factory=dict)
     notes: str = ""
+    mating: Mating | None = None
 
     def __post_init__(self) -> None:
         for key in ("hole_centre", "hole_axis", "corner0", "corner1", "corner2", "corner3"):
