@@ -30,6 +30,8 @@ from percept.geometry.so3 import mat_to_quat, quat_to_mat
 FINGER_PAD_HALF = (0.010, 0.004, 0.012)  # x, y (thickness), z half extents of a pad, m
 FINGER_REACH = 0.055  # max opening of each finger from the centre, m
 HAND_MASS = 0.6  # kg, palm + fingers; compensated by gravcomp
+GRIP_SOLREF = (0.002, 1.0)  # finger coupling: as stiff as the part contacts
+GRIP_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)
 
 
 @dataclass
@@ -43,7 +45,7 @@ class ImpedanceParams:
       DLR seed's Table 1 (3/3/0 N at 1.5/2/- Hz); overlay_torque_amp/_freq likewise (Nm, Hz).
     payload_kg: load the controller compensates for while the gripper is closed
       (a real arm is configured with its tool load), kg; None = the part's nominal mass.
-    grip_force: maximum finger force, N.
+    grip_force: maximum squeeze of each finger pad, N (the coupled fingers share one servo).
     """
 
     K_t: tuple[float, float, float] = (500.0, 500.0, 500.0)
@@ -100,17 +102,28 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
         # Pad: the only finger geom that touches parts; condim 4 adds torsional friction.
         f.add_geom(name=f"pad_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
                    # solref 0.005: rubber-like pads sink ~0.5 mm at 30 N grip (default 0.02: 1-4 mm).
-                   pos=[0, sign * hy, 0], mass=0.04, friction=[1.2, 0.02, 0.001], condim=4, solref=[0.005, 1.0],
+                   pos=[0, sign * hy, 0], mass=0.04, friction=[1.2, 0.02, 0.001], condim=4, solref=[0.005, 1.0], priority=1,
                    contype=1, conaffinity=1, group=2, rgba=[0.15, 0.15, 0.15, 1], margin=0)
         f.add_geom(name=f"link_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.012],
                    pos=[0, sign * hy, 0.024], mass=0.01, contype=0, conaffinity=0, group=2,
                    rgba=[0.25, 0.25, 0.27, 1])
-        act = spec.add_actuator(name=f"finger_{side}", target=f"finger_{side}",
-                                trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        act.set_to_position(kp=3000.0)
-        act.ctrlrange = [0, FINGER_REACH]
-        act.forcerange = [-imp.grip_force, imp.grip_force]
-        act.forcelimited = True
+    # Fingers coupled as by a real gripper's mechanism (rack and pinion): one tendon is the
+    # opening width q_l + q_r, driven by one force-limited servo; a joint equality keeps
+    # q_l = q_r. Two independent saturated servos would leave the held part with no
+    # stiffness along the finger axis (0.2 N slid an 80 mm peg 15 mm).
+    grip = spec.add_tendon(name="grip")
+    for side in ("left", "right"):
+        grip.wrap_joint(f"finger_{side}", 1.0)
+    eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1="finger_left", name2="finger_right",
+                           objtype=mujoco.mjtObj.mjOBJ_JOINT)
+    eq.data[:5] = [0.0, 1.0, 0.0, 0.0, 0.0]
+    eq.solref = list(GRIP_SOLREF)
+    eq.solimp = list(GRIP_SOLIMP)
+    act = spec.add_actuator(name="grip", target="grip", trntype=mujoco.mjtTrn.mjTRN_TENDON)
+    act.set_to_position(kp=3000.0)
+    act.ctrlrange = [0, 2 * FINGER_REACH]
+    act.forcerange = [-imp.grip_force, imp.grip_force]
+    act.forcelimited = True
     spec.add_sensor(name="ft_force", type=mujoco.mjtSensor.mjSENS_FORCE, objtype=mujoco.mjtObj.mjOBJ_SITE,
                     objname="ft_site")
     spec.add_sensor(name="ft_torque", type=mujoco.mjtSensor.mjSENS_TORQUE, objtype=mujoco.mjtObj.mjOBJ_SITE,
@@ -145,7 +158,7 @@ class FloatingEndEffector:
         self.qadr = np.array([m.jnt_qposadr[m.joint(f"ee_{a}").id] for a in "xyz"])
         self.qadr_rot = m.jnt_qposadr[m.joint("ee_rot").id]
         self.finger_qadr = np.array([m.jnt_qposadr[m.joint(f"finger_{s}").id] for s in ("left", "right")])
-        self.finger_act = np.array([m.actuator(f"finger_{s}").id for s in ("left", "right")])
+        self.grip_act = m.actuator("grip").id
         self.body_id = m.body("ee").id
         self.site_id = m.site("ft_site").id
         fs, ts = m.sensor("ft_force"), m.sensor("ft_torque")
@@ -183,7 +196,7 @@ class FloatingEndEffector:
     def set_gripper(self, width: float) -> None:
         """Command finger opening ``width`` (m, 0 = close with full force)."""
         w = float(np.clip(width, 0.0, 2 * FINGER_REACH))
-        self.data.ctrl[self.finger_act] = w / 2
+        self.data.ctrl[self.grip_act] = w
 
     def set_overlay(self, t: float, gripper_closed: bool) -> None:
         """Sinusoidal wrench overlay plus payload compensation at time ``t`` (s)."""

@@ -19,7 +19,14 @@ from percept.sim.parts import CLASS_IDS, PartBody, PartPair, make_part
 from percept.sim.robot import ImpedanceParams, add_end_effector
 
 COLLISION_GROUP = 3
-SOLREF = (0.005, 1.0)
+# Part and table contacts, rigid at the clearance scale (0.1-0.3 mm). In steady state a
+# MuJoCo contact sinks by about (1 - d) / d^2 * F * timeconst^2 / m_eff (d: the solimp
+# impedance, m_eff: the part's effective mass at the contact); timeconst 2 ms is the
+# floor (2 x the 1 ms step) and d = 0.99 rising to 0.999 over 0.5 mm keeps a 30 g plug
+# pressed at 40 N below 0.02 mm (the default (0.9, 0.95) sank 0.3-0.8 mm). Finger pads
+# keep their own softer values (rubber) through geom priority.
+SOLREF = (0.002, 1.0)
+SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)
 MAX_DISTRACTORS = 8
 
 
@@ -161,7 +168,7 @@ def _add_part_body(spec, parent, name: str, part_body: PartBody, label: str, fre
                       contype=0, conaffinity=0, group=0 if label == "object" else 1, rgba=list(vis.rgba))
     for i, prim in enumerate(part_body.collision):
         kw = dict(name=f"{name}_col{i}", pos=list(prim.pos), quat=list(prim.quat), group=COLLISION_GROUP,
-                  contype=1, conaffinity=1, margin=0.0, solref=list(SOLREF), rgba=[0.8, 0.2, 0.2, 0.3],
+                  contype=1, conaffinity=1, margin=0.0, solref=list(SOLREF), solimp=list(SOLIMP), rgba=[0.8, 0.2, 0.2, 0.3],
                   friction=[part_body.friction, 0.005, 0.0001])
         if prim.kind == "mesh":
             mname = _add_mesh(spec, f"{name}_colmesh{i}", prim.mesh)
@@ -204,7 +211,7 @@ def build_scene(cfg: SceneConfig, part: PartPair | None = None) -> Scene:
     w = spec.worldbody
     hx, hy = cfg.table_half
     w.add_geom(name="table:table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.02], pos=[0, 0, -0.02],
-               material="table_mat", contype=1, conaffinity=1, group=1, margin=0, solref=list(SOLREF))
+               material="table_mat", contype=1, conaffinity=1, group=1, margin=0, solref=list(SOLREF), solimp=list(SOLIMP))
     w.add_light(name="key_light", pos=[0.3, -0.3, 1.2], dir=[-0.25, 0.25, -1], diffuse=[0.7, 0.7, 0.7],
                 specular=[0.2, 0.2, 0.2], castshadow=cfg.shadowsize > 0)
     w.add_light(name="fill_light", pos=[-0.4, 0.4, 1.0], dir=[0.3, -0.3, -1], diffuse=[0.3, 0.3, 0.3],

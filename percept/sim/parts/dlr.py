@@ -34,6 +34,16 @@ PEG_RGBA = (0.75, 0.76, 0.78, 1.0)
 BLOCK_RGBA = (0.35, 0.45, 0.6, 1.0)
 
 
+TIP_PAD = 0.2e-3  # thickness of the box inside the peg's tip face
+
+
+def _tip_pad(half: float) -> Primitive:
+    """A thin box inside the peg's flat tip face (it adds no volume): box-on-floor contacts
+    spread the seating load over four points, where the tip mesh alone gives one (and
+    0.03 mm of penetration at 40 N)."""
+    return Primitive("box", size=(half, half, TIP_PAD / 2), pos=(0, 0, TIP_PAD / 2))
+
+
 def _round_peg_body(radius: float, length: float, chamfer: float, mass: float) -> PartBody:
     profile = np.array(
         [[0, 0], [radius - chamfer, 0], [radius, chamfer], [radius, length], [0, length]]
@@ -41,6 +51,7 @@ def _round_peg_body(radius: float, length: float, chamfer: float, mass: float) -
     visual = revolve_profile(profile, sections=96)
     collision = [
         Primitive("mesh", mesh=frustum_mesh(radius - chamfer, radius, chamfer)),
+        _tip_pad((radius - chamfer) / np.sqrt(2)),
         Primitive("cylinder", size=(radius, (length - chamfer) / 2), pos=(0, 0, (length + chamfer) / 2)),
     ]
     return PartBody([VisualMesh("peg", visual, PEG_RGBA, "object")], collision, mass=mass)
@@ -54,6 +65,7 @@ def _square_peg_body(side: float, length: float, chamfer: float, mass: float) ->
     visual = trimesh_union([tip, top])
     collision = [
         Primitive("mesh", mesh=trimesh_hull([tip, prism_mesh(sq * h, chamfer, chamfer + 1e-6)])),
+        _tip_pad(h - chamfer),
         Primitive("box", size=(h, h, (length - chamfer) / 2), pos=(0, 0, (length + chamfer) / 2)),
     ]
     return PartBody([VisualMesh("peg", visual, PEG_RGBA, "object")], collision, mass=mass)
