@@ -1,14 +1,32 @@
-"""The one success criterion: is the object seated in its receptacle?"""
+"""The one success criterion: is the object seated in its receptacle, where rigid parts could be?
+
+Seated means, all at once (SI units):
+
+* fully mated along the hole axis: O's origin within :data:`SEAT_DEPTH_TOL` (0.2 mm) of
+  its seated depth (the stop) and not deeper than the honesty limit below it;
+* tilted no more than the part's rigid :attr:`~percept.sim.parts.PartPair.tilt_limit`;
+* in-plane (dx, dy, yaw) where the rigid outlines of peg and hole overlap by at most
+  :data:`FIT_TOL` (:func:`percept.sim.parts.mating.overlap_depth`), so no seated pose
+  needs the soft contacts' interpenetration. Symmetry needs no special case: a square
+  peg turned 90 degrees fits its outline.
+"""
 from __future__ import annotations
 
 import numpy as np
 
 from percept.geometry.se3 import inv_pose
 from percept.sim.parts import PartPair
-
+from percept.sim.parts.base import SEAT_DEPTH_TOL
+from percept.sim.parts.mating import overlap_depth
 
 #: Contacts are rated rigid to this much penetration (m) under a 40 N press (tests/sim).
 RATED_PENETRATION = 0.05e-3
+#: Rigid outlines may overlap by this much (m) in a seated pose: about the contacts'
+#: penetration at 40 N (<= 0.02 mm measured), far below every clearance (>= 0.1 mm).
+FIT_TOL = 0.02e-3
+
+__all__ = ["FIT_TOL", "RATED_PENETRATION", "SEAT_DEPTH_TOL", "in_plane_error", "is_seated",
+           "penetration_limit", "seat_errors"]
 
 
 def penetration_limit(part: PartPair) -> float:
@@ -18,8 +36,16 @@ def penetration_limit(part: PartPair) -> float:
     return min(2 * RATED_PENETRATION, 0.5 * part.clearance)
 
 
+def in_plane_error(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float]:
+    """(dx m, dy m, yaw rad, not reduced by symmetry) of the object against its seated pose."""
+    T_err = inv_pose(part.T_HO_seated) @ T_HO
+    R = T_err[:3, :3]
+    return float(T_err[0, 3]), float(T_err[1, 3]), float(np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1]))
+
+
 def seat_errors(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float, float]:
-    """(depth_remaining m, lateral m, tilt rad, yaw rad) of ``T_HO`` against the seated pose."""
+    """(depth_remaining m, lateral m, tilt rad, yaw rad) of ``T_HO`` against the seated pose;
+    yaw modulo the part's symmetry (0 for round pairs)."""
     T_err = inv_pose(part.T_HO_seated) @ T_HO  # object pose in the seated-object frame
     depth_remaining = float(T_err[2, 3])
     lateral = float(np.hypot(T_err[0, 3], T_err[1, 3]))
@@ -35,7 +61,10 @@ def seat_errors(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float, 
 
 
 def is_seated(part: PartPair, T_HO: np.ndarray) -> bool:
-    """The one success criterion: seated within the part's depth, lateral and angle tolerances."""
-    depth, lateral, tilt, yaw = seat_errors(part, T_HO)
-    return (abs(depth) <= part.depth_tol and lateral <= part.lateral_tol
-            and tilt <= part.angle_tol and abs(yaw) <= part.angle_tol)
+    """The one success criterion (see the module docstring)."""
+    depth, _, tilt, _ = seat_errors(part, T_HO)
+    if not -2 * RATED_PENETRATION <= depth <= SEAT_DEPTH_TOL or tilt > part.tilt_limit:
+        return False
+    if part.mating is None:
+        raise ValueError(f"part {part.name!r} has no mating outlines; success cannot be judged")
+    return overlap_depth(part.mating, *in_plane_error(part, T_HO)) <= FIT_TOL

@@ -23,10 +23,14 @@ Frame conventions (SI units, metres):
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
+
+#: A seated object is within this much (m) of its stop along the hole axis (fully mated).
+SEAT_DEPTH_TOL = 0.2e-3
 
 #: Segmentation class ids, one place. ``0`` is background.
 CLASS_IDS: dict[str, int] = {
@@ -158,8 +162,10 @@ class PartPair:
       (the corners of the receptacle's top face used for oriented boxes, counter-
       clockwise seen from above, corner0 at -x,-y).
     keypoints_O: labelled keypoints in frame O (at least "tip_centre").
-    depth_tol, lateral_tol, angle_tol: success tolerances (m, m, rad) on the
-      seated pose, checked by :func:`percept.sim.env.is_seated` only.
+    Success (:func:`percept.sim.success.is_seated`) needs no tolerances from the
+      builder: it checks the rigid fit of ``mating``'s outlines, the depth against the
+      stop (:data:`SEAT_DEPTH_TOL`) and the tilt against :attr:`tilt_limit`; the rigid
+      limits :attr:`lateral_limit` and :attr:`yaw_limit` are reported from the same outlines.
     footprint: (2,) half extents in x, y of the receptacle on the table (m).
     mating: rigid 2-D outlines of peg and hole (:class:`Mating`) for the success test.
     """
@@ -175,9 +181,6 @@ class PartPair:
     keypoints_H: dict[str, np.ndarray]
     keypoints_O: dict[str, np.ndarray]
     footprint: tuple[float, float]
-    depth_tol: float = 0.001
-    lateral_tol: float = 0.001
-    angle_tol: float = np.deg2rad(3.0)
     params: dict = field(default_factory=dict)
     notes: str = ""
     mating: Mating | None = None
@@ -190,6 +193,29 @@ class PartPair:
             raise PartError(f"part {self.name!r}: negative clearance {self.clearance}")
         if self.insertion_depth <= 0:
             raise PartError(f"part {self.name!r}: insertion_depth must be > 0")
+
+    @functools.cached_property
+    def _limits(self) -> tuple[float, float]:
+        from percept.sim.parts.mating import rigid_limits
+
+        if self.mating is None:
+            raise PartError(f"part {self.name!r} has no mating outlines; success cannot be judged")
+        return rigid_limits(self.mating, self.symmetry)
+
+    @property
+    def lateral_limit(self) -> float:
+        """Largest in-plane offset (m, worst direction, zero yaw) rigid outlines allow."""
+        return self._limits[0]
+
+    @property
+    def yaw_limit(self) -> float:
+        """Largest yaw (rad, zero offset) rigid outlines allow; pi for round pairs."""
+        return self._limits[1]
+
+    @property
+    def tilt_limit(self) -> float:
+        """Largest tilt (rad) of a fully inserted rigid part: 2 clearance / insertion depth."""
+        return float(np.arctan2(2 * self.clearance, self.insertion_depth))
 
     @property
     def object_height(self) -> float:

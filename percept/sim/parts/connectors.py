@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from percept.sim.parts.base import PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive, translation
+from percept.sim.parts.base import Mating, PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive, translation
 from percept.sim.parts.common import hole_keypoints, pocket_receptacle, top_grasp
 from percept.sim.parts.shapes import (
     boolean_difference,
@@ -118,8 +118,7 @@ def amp15(
         keypoints_H=hole_keypoints(block_half, hole_bottom=np.array([0.0, 0.0, -pocket_depth])),
         keypoints_O={"tip_centre": np.zeros(3), "top_centre": np.array([0.0, 0.0, depth + rear_h])},
         footprint=block_half,
-        depth_tol=0.002,
-        lateral_tol=clearance + 0.5e-3,
+        mating=Mating(peg=[outline], hole=[pocket]),
         params={"outline": outline, "pocket": pocket, "pins": pins, "depth": depth, "chamfer": chamfer},
         notes="AMP 15-pin plug into its header (Insert-One)",
     )
@@ -218,8 +217,7 @@ def nema_1_15(
                      "hot_tip": np.array([blade_spacing / 2, 0, 0]),
                      "neutral_tip": np.array([-blade_spacing / 2, 0, 0])},
         footprint=block_half,
-        depth_tol=0.002,
-        lateral_tol=clearance + 0.5e-3,
+        mating=Mating(peg=blades, hole=slots),
         params={"blades": blades, "slots": slots, "depth": depth, "chamfer": chamfer},
         notes="NEMA 1-15P plug into 1-15R receptacle (Insert-One)",
     )

@@ -12,6 +12,7 @@ import numpy as np
 
 from percept.sim.parts.base import (
     Grasp,
+    Mating,
     PartBody,
     PartError,
     PartPair,
@@ -21,6 +22,7 @@ from percept.sim.parts.base import (
     top_corners,
     translation,
 )
+from percept.sim.parts.mating import circle
 from percept.sim.parts.shapes import (
     block_with_opening,
     frustum_mesh,
@@ -101,6 +103,13 @@ def _hole_receptacle(shape: str, half: float, depth: float, wall: float, n_stave
     return body, outer
 
 
+def _outline(shape: str, half: float) -> np.ndarray:
+    """Rigid 2-D outline of a round (``half`` = radius) or square (half side) section."""
+    if shape == "round":
+        return circle(half)
+    return np.array([[-half, -half], [half, -half], [half, half], [-half, half]])
+
+
 def _make_pair(
     name: str,
     peg: PartBody,
@@ -113,6 +122,7 @@ def _make_pair(
     n_staves: int,
     symmetry: int,
     params: dict,
+    peg_shape: str,
 ) -> PartPair:
     receptacle, outer = _hole_receptacle(hole_shape, hole_half, depth, wall, n_staves)
     T_OG = translation(0, 0, length - 0.02)
@@ -138,6 +148,7 @@ def _make_pair(
         },
         keypoints_O={"tip_centre": np.zeros(3), "top_centre": np.array([0, 0, length])},
         footprint=(outer, outer),
+        mating=Mating(peg=[_outline(peg_shape, peg_half)], hole=[_outline(hole_shape, hole_half)]),
         params=params,
     )
 
@@ -159,7 +170,7 @@ def _dlr_pair(name: str, peg: tuple[str, str, float], hole: tuple[str, str, floa
             else _square_peg_body(peg_size, length, chamfer, mass))
     params = {"peg": peg_size, "hole": hole_size, "length": length, "depth": depth, "chamfer": chamfer}
     return _make_pair(name, body, hole_shape, hole_size / 2, peg_size / 2, length, depth, wall,
-                      n_staves, symmetry, params)
+                      n_staves, symmetry, params, peg_shape)
 
 
 def round_peg_round_hole(peg_diameter: float = 0.0789, hole_diameter: float = 0.0791, length: float = 0.1,

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from percept.sim.parts.base import (PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive,
+from percept.sim.parts.base import (Mating, PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive,
                                     translation)
 from percept.sim.parts.common import hole_keypoints, pocket_receptacle, top_grasp
 from percept.sim.parts.shapes import (
@@ -154,9 +154,7 @@ def _dsub(name: str, shell: str, n_top: int, mount: float, *, shell_width: float
         keypoints_O={"tip_centre": np.zeros(3), "flange_centre": np.array([0.0, 0.0, shell_len]),
                      "top_centre": np.array([0.0, 0.0, shell_len + FLANGE_THICKNESS + HOOD_HEIGHT])},
         footprint=block_half,
-        depth_tol=min(0.002, 0.25 * depth),
-        lateral_tol=max(0.5e-3, 2 * clearance),
-        angle_tol=np.deg2rad(3.0),
+        mating=Mating(peg=[outline], hole=[pocket]),
         params={"shell": shell, "pins": 2 * n_top - 1, "outline": outline, "pocket": pocket,
                 "shell_width": shell_width, "shell_height": shell_height, "flange_width": flange_width,
                 "depth": depth, "chamfer": chamfer, "side_angle": side_angle, "mount_spacing": mount},

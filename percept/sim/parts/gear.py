@@ -19,7 +19,8 @@ import numpy as np
 import shapely.geometry as sg
 import trimesh
 
-from percept.sim.parts.base import PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive, translation
+from percept.sim.parts.base import Mating, PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive, translation
+from percept.sim.parts.mating import circle
 from percept.sim.parts.common import hole_keypoints, top_grasp
 from percept.sim.parts.shapes import extrude, frustum_mesh, polygon_wall_staves, regular_polygon, revolve_profile
 
@@ -147,8 +148,8 @@ def spur_gear_shaft(
                                    seat_centre=np.array([0.0, 0.0, z_spacer])),
         keypoints_O={"tip_centre": np.zeros(3), "top_centre": np.array([0.0, 0.0, face_width])},
         footprint=block_half,
-        depth_tol=0.002,
-        lateral_tol=r_bore - r_shaft + 0.5e-3,
+        # the gear (object) carries the hole: its bore moves onto the fixed shaft
+        mating=Mating(peg=[circle(r_shaft)], hole=[circle(r_bore)], moving="hole"),
         params={"module": module, "teeth": teeth, "pitch_diameter": module * teeth, "tip_diameter": 2 * ra,
                 "root_diameter": 2 * rf, "face_width": face_width, "bore_diameter": bore_diameter,
                 "shaft_diameter": shaft_diameter, "shaft_length": shaft_length, "chamfer": chamfer},

@@ -35,7 +35,8 @@ import numpy as np
 import shapely.geometry as sg
 import trimesh
 
-from percept.sim.parts.base import PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive, translation
+from percept.sim.parts.base import Mating, PartBody, PartError, PartPair, Primitive, VisualMesh, require_positive, translation
+from percept.sim.parts.mating import circle
 from percept.sim.parts.common import hole_keypoints, top_grasp
 from percept.sim.parts.shapes import extrude, frustum_mesh, outline_wall_staves, union_meshes
 
@@ -107,6 +108,18 @@ def _key_mesh(angle: float, r_from: float, r_to: float, half_w: float, z0: float
                 np.r_[u * r_out + v * hw, z], np.r_[u * r_from + v * hw, z]]
     pts = ring(r_to - chamfer, half_w - chamfer, z0) + ring(r_to, half_w, z0 + chamfer) + ring(r_to, half_w, z1)
     return trimesh.convex.convex_hull(np.array(pts))
+
+
+def _key_rect(angle: float, r_from: float, r_to: float, half_w: float) -> np.ndarray:
+    """(4, 2) CCW section of a key above its chamfer (as :func:`_key_mesh`)."""
+    u, v = np.array([np.cos(angle), np.sin(angle)]), np.array([-np.sin(angle), np.cos(angle)])
+    return np.array([u * r_from - v * half_w, u * r_to - v * half_w, u * r_to + v * half_w, u * r_from + v * half_w])
+
+
+def _keyed_outline(r_a: float, keys: list[np.ndarray]) -> np.ndarray:
+    """(N, 2) CCW outline of A's insert: its round section with the keys standing out."""
+    shape = sg.Polygon(circle(r_a)).union(sg.MultiPolygon([sg.Polygon(k) for k in keys])).buffer(0)
+    return np.asarray(sg.polygon.orient(shape, 1.0).exterior.coords)[:-1]
 
 
 STOP_RELIEF = 0.1e-3  # bore staves end this far below B's face, so A's collar lands on the pads only
@@ -182,6 +195,8 @@ def ring_connector(
                         [outer_radius, insert_len], [outer_radius, z_shank], [shank_radius, z_shank],
                         [shank_radius, z_shank + shank_h], [0, z_shank + shank_h]])
     body_vis = trimesh.creation.revolve(profile, sections=96)
+    keys_2d = [_key_rect(a, r_a - 1.0e-3, inner_radius + groove_depth - clearance, w / 2 - clearance)
+               for a, w in zip(angles, widths)]
     keys = [_key_mesh(a, r_a - 1.0e-3, inner_radius + groove_depth - clearance, w / 2 - clearance,
                       key_start, insert_len, 0.4e-3) for a, w in zip(angles, widths)]
     obj = PartBody(
@@ -213,9 +228,7 @@ def ring_connector(
         keypoints_O={"tip_centre": np.zeros(3), "collar_centre": np.array([0.0, 0.0, z_collar]),
                      "top_centre": np.array([0.0, 0.0, z_shank + shank_h])},
         footprint=(outer_radius, outer_radius),
-        depth_tol=0.002,
-        lateral_tol=clearance + 0.5e-3,
-        angle_tol=np.deg2rad(3.0),
+        mating=Mating(peg=[_keyed_outline(r_a, keys_2d)], hole=[outline]),
         params={"groove_angles": angles, "groove_angles_deg": np.array(GROOVE_ANGLES_DEG),
                 "groove_widths": widths, "groove_depth": groove_depth,
                 "ring_inner_radius": inner_radius, "ring_outer_radius": outer_radius,
