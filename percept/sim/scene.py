@@ -26,7 +26,7 @@ COLLISION_GROUP = 3
 # pressed at 40 N below 0.02 mm (the default (0.9, 0.95) sank 0.3-0.8 mm). Finger pads
 # keep their own softer values (rubber) through geom priority.
 SOLREF = (0.002, 1.0)
-SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)
+SOLIMP = (0.998, 0.9995, 0.0005, 0.5, 2.0)
 MAX_DISTRACTORS = 8
 
 
@@ -192,10 +192,12 @@ def build_scene(cfg: SceneConfig, part: PartPair | None = None) -> Scene:
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if cfg.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
     opt.impratio = cfg.impratio
     opt.noslip_iterations = cfg.noslip_iterations
-    disable = mujoco.mjtDisableBit.mjDSBL_MULTICCD
+    # Cylinders: libccd without multiccd (native CCD and multiccd both give fake 1.5-2 mm
+    # contacts between cylinders and boxes). Otherwise native CCD with multiccd: a flat face
+    # on an edge then gets several contact points, not one it can pivot about and slide off
+    # (a plug 0.2 mm onto the rim slipped in at 25 N with one point).
     has_round = any(p.kind == "cylinder" for b in (part.obj, part.receptacle) for p in b.collision)
-    if has_round:  # libccd instead of native CCD avoids fake 1.5-2 mm cylinder contacts
-        disable |= mujoco.mjtDisableBit.mjDSBL_NATIVECCD
+    disable = mujoco.mjtDisableBit.mjDSBL_MULTICCD | mujoco.mjtDisableBit.mjDSBL_NATIVECCD if has_round else 0
     opt.disableflags = int(disable)
     spec.visual.quality.shadowsize = cfg.shadowsize
     spec.visual.quality.offsamples = cfg.offsamples
