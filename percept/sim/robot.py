@@ -30,6 +30,9 @@ from percept.geometry.so3 import mat_to_quat, quat_to_mat
 FINGER_PAD_HALF = (0.010, 0.004, 0.012)  # x, y (thickness), z half extents of a pad, m
 FINGER_REACH = 0.055  # max opening of each finger from the centre, m
 HAND_MASS = 0.6  # kg, palm + fingers; compensated by gravcomp
+# Pads: rubber-soft normal (solref 5 ms) but an impedance of 0.99-0.995, so that the
+# friction that holds the part creeps < 0.04 mm/s under a 30 N press (0.9-0.95: 0.2 mm/s).
+PAD_SOLIMP = (0.99, 0.995, 0.001, 0.5, 2.0)
 GRIP_SOLREF = (0.002, 1.0)  # finger coupling: as stiff as the part contacts
 GRIP_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)
 
@@ -101,8 +104,7 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
                     range=[0, FINGER_REACH], damping=[5.0, 0, 0], armature=0.01)
         # Pad: the only finger geom that touches parts; condim 4 adds torsional friction.
         f.add_geom(name=f"pad_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
-                   # solref 0.005: rubber-like pads sink ~0.5 mm at 30 N grip (default 0.02: 1-4 mm).
-                   pos=[0, sign * hy, 0], mass=0.04, friction=[1.2, 0.02, 0.001], condim=4, solref=[0.005, 1.0], priority=1,
+                   pos=[0, sign * hy, 0], mass=0.04, friction=[1.2, 0.02, 0.001], condim=4, solref=[0.005, 1.0], solimp=list(PAD_SOLIMP), priority=1,
                    contype=1, conaffinity=1, group=2, rgba=[0.15, 0.15, 0.15, 1], margin=0)
         f.add_geom(name=f"link_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.012],
                    pos=[0, sign * hy, 0.024], mass=0.01, contype=0, conaffinity=0, group=2,
