@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 
 from percept.sim.parts.base import Grasp, PartBody, PartError, Primitive, VisualMesh, top_corners, translation
-from percept.sim.parts.shapes import boolean_difference, extrude, outline_wall_staves
+from percept.sim.parts.shapes import block_fill, boolean_difference, bounding_rect, extrude, outline_wall_staves
 
 #: Finger pads (see percept.sim.robot): 24 mm tall, centred on the TCP.
 PAD_HALF_HEIGHT = 0.012
@@ -84,6 +84,9 @@ def pocket_receptacle(
         raise PartError("pocket outline does not fit inside the receptacle block")
     floor = height - depth
     staves = outline_wall_staves(outline, depth, wall)
+    # Solid top and outer walls beside the pocket's bounding rectangle; the staves (at least
+    # as thick as the gap between outline and rectangle) close the rest.
+    solid = block_fill(block_half, [bounding_rect(outline)], 0.0, -depth)
     floor_box = Primitive("box", size=(hx, hy, floor / 2), pos=(0, 0, -depth - floor / 2))
     opening = visual_opening if visual_opening is not None else np.asarray(outline, float)
     cutter = extrude(opening, depth + 0.002, z0=-depth)
@@ -91,4 +94,4 @@ def pocket_receptacle(
     block.apply_translation([0, 0, -height / 2])
     visual = boolean_difference(block, [cutter])
     visuals = [VisualMesh("block", visual, rgba, "receptacle"), *(extra_visuals or [])]
-    return PartBody(visuals, [*staves, floor_box, *(extra_collision or [])])
+    return PartBody(visuals, [*staves, *solid, floor_box, *(extra_collision or [])])

@@ -29,6 +29,8 @@ from percept.sim.parts.shapes import (
     extrude,
     offset_convex_polygon,
     polygon_wall_staves,
+    block_fill,
+    bounding_rect,
     rounded_polygon,
 )
 
@@ -189,6 +191,7 @@ def nema_1_15(
     staves = [s for slot in slots for s in polygon_wall_staves(slot, slot_depth, 4e-3)]
     floor = block_h - slot_depth
     staves.append(Primitive("box", size=(*block_half, floor / 2), pos=(0, 0, -slot_depth - floor / 2)))
+    staves += block_fill(block_half, [bounding_rect(s) for s in slots], 0.0, -slot_depth)  # the solid face
     block = trimesh.creation.box(extents=(2 * block_half[0], 2 * block_half[1], block_h))
     block.apply_translation([0, 0, -block_h / 2])
     face = boolean_difference(block, [extrude(s, slot_depth + 2e-3, z0=-slot_depth) for s in slots])

@@ -24,6 +24,7 @@ from percept.sim.parts.base import (
 )
 from percept.sim.parts.mating import circle
 from percept.sim.parts.shapes import (
+    block_fill,
     block_with_opening,
     frustum_mesh,
     polygon_wall_staves,
@@ -98,8 +99,17 @@ def _hole_receptacle(shape: str, half: float, depth: float, wall: float, n_stave
         staves = polygon_wall_staves(poly, depth, wall)
         cutter = trimesh.creation.box(extents=(2 * half, 2 * half, 2 * depth))
     floor = Primitive("box", size=(outer, outer, base / 2), pos=(0, 0, -depth - base / 2))
+    # The solid block around the staves: bands beside the hole's bounding square, and for a
+    # round hole four corner boxes from r / sqrt(2) (they touch the circle only at 45 deg),
+    # where 15 mm staves would leave the square's corners open.
+    solid = block_fill((outer, outer), [(-half, -half, half, half)], 0.0, -depth)
+    if shape == "round":
+        a = half / np.sqrt(2)
+        solid += [Primitive("box", size=((outer - a) / 2, (outer - a) / 2, depth / 2),
+                            pos=(sx * (outer + a) / 2, sy * (outer + a) / 2, -depth / 2))
+                  for sx in (-1, 1) for sy in (-1, 1)]
     visual = block_with_opening(outer, outer, depth + base, cutter)
-    body = PartBody([VisualMesh("block", visual, BLOCK_RGBA, "receptacle")], [*staves, floor])
+    body = PartBody([VisualMesh("block", visual, BLOCK_RGBA, "receptacle")], [*staves, *solid, floor])
     return body, outer
 
 

@@ -312,3 +312,49 @@ def rounded_polygon(polygon: np.ndarray, radius: float):
     if radius <= 0:
         return shape
     return shape.buffer(-radius, join_style="mitre").buffer(radius, quad_segs=8)
+
+
+def block_fill(block_half: tuple[float, float], keep_out: list[tuple[float, float, float, float]],
+               z_top: float, z_bottom: float) -> list[Primitive]:
+    """Axis-aligned boxes filling a block's rectangle (half extents ``block_half``, centred
+    on the origin) between heights ``z_bottom`` < ``z_top``, except the ``keep_out``
+    rectangles (x0, y0, x1, y1): the solid top and outer walls of a receptacle around its
+    openings. Openings that are not axis-aligned rectangles keep out their bounding
+    rectangle and rely on their staves to close the gap (staves at least as thick as it).
+
+    Grid decomposition: cells between all rectangle edges, merged along x, then rows with
+    the same runs merged along y.
+    """
+    hx, hy = block_half
+    xs = sorted({-hx, hx, *(float(np.clip(v, -hx, hx)) for r in keep_out for v in (r[0], r[2]))})
+    ys = sorted({-hy, hy, *(float(np.clip(v, -hy, hy)) for r in keep_out for v in (r[1], r[3]))})
+
+    def solid(x: float, y: float) -> bool:
+        return not any(r[0] < x < r[2] and r[1] < y < r[3] for r in keep_out)
+
+    rows = []  # (y0, y1, runs) with runs a tuple of (x0, x1)
+    for y0, y1 in zip(ys[:-1], ys[1:]):
+        runs, start = [], None
+        for x0, x1 in zip(xs[:-1], xs[1:]):
+            if solid(0.5 * (x0 + x1), 0.5 * (y0 + y1)):
+                start = x0 if start is None else start
+                end = x1
+            elif start is not None:
+                runs.append((start, end))
+                start = None
+        if start is not None:
+            runs.append((start, end))
+        if rows and rows[-1][2] == tuple(runs) and abs(rows[-1][1] - y0) < 1e-12:
+            rows[-1] = (rows[-1][0], y1, tuple(runs))
+        else:
+            rows.append((y0, y1, tuple(runs)))
+    h = z_top - z_bottom
+    return [Primitive("box", size=((x1 - x0) / 2, (y1 - y0) / 2, h / 2),
+                      pos=((x0 + x1) / 2, (y0 + y1) / 2, z_bottom + h / 2))
+            for y0, y1, runs in rows for x0, x1 in runs if x1 - x0 > 1e-9 and y1 - y0 > 1e-9]
+
+
+def bounding_rect(polygon: np.ndarray) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1) of a 2-D polygon (m)."""
+    p = np.asarray(polygon, float)
+    return (float(p[:, 0].min()), float(p[:, 1].min()), float(p[:, 0].max()), float(p[:, 1].max()))
