@@ -29,12 +29,13 @@ class PressResult:
     finger_contact: bool
     steps: int
     warnings: int
+    peak_force: float = 0.0
 
     def __str__(self) -> str:
         return (f"{self.part}: seated={self.seated} depth_remaining={self.depth_remaining * 1e3:.2f} mm "
                 f"lateral={self.lateral_error * 1e3:.2f} mm tilt={np.rad2deg(self.tilt_error):.2f} deg "
                 f"yaw={np.rad2deg(self.yaw_error):.2f} deg max_pen={self.max_penetration * 1e3:.3f} mm "
-                f"fingers={self.finger_contact} steps={self.steps}")
+                f"fingers={self.finger_contact} steps={self.steps} peak_force={self.peak_force:.1f} N")
 
 
 def press_down(
@@ -45,11 +46,14 @@ def press_down(
     overtravel: float = 0.001,
     hold_steps: int = 5,
     max_force: float | None = 5.0,
+    in_hand: np.ndarray | None = None,
 ) -> PressResult:
     """Grasp ``part`` at its in-hand pre-insertion pose (plus ``start_offset`` = (dx, dy, dz,
     yaw), as :class:`EnvConfig`), then lower the commanded T_BE by ``step`` per control
     step (0.5 mm at 20 Hz = 10 mm/s) until it is ``overtravel`` below the seated height,
     and hold for ``hold_steps``. The commanded pose starts at the measured T_BE.
+    in_hand: optional (4, 4) displacement of the held part in frame E after the grasp
+    (:meth:`InsertionEnv.displace_object_in_hand`), e.g. a tilt the wrist cannot see.
 
     max_force: a guarded move, as on a real cell: the command stops descending once the
     wrist measures more than this contact force (N, change of the wrench since the start)
@@ -59,6 +63,10 @@ def press_down(
     env = InsertionEnv(cfg)
     try:
         obs = env.reset(0)
+        if in_hand is not None:
+            env.displace_object_in_hand(np.asarray(in_hand, float))
+            for _ in range(2):
+                obs = env.step(Command(obs.T_BE.copy(), 0.0))
         T = obs.T_BE.copy()
         f0 = obs.wrench[:3].copy()
         z_end = T[2, 3] - cfg.approach_height - env.part.insertion_depth - overtravel
@@ -74,7 +82,9 @@ def press_down(
             env.step(Command(T.copy(), 0.0))
             max_pen = max(max_pen, env.info().max_penetration)
         info = env.info()
+        max_pen = max(max_pen, info.peak_penetration)
         return PressResult(part, info.seated, info.depth_remaining, info.lateral_error, info.tilt_error,
-                           info.yaw_error, max_pen, info.finger_contact, steps, int(env.data.warning.number.sum()))
+                           info.yaw_error, max_pen, info.finger_contact, steps, int(env.data.warning.number.sum()),
+                           float(info.peak_contact_force))
     finally:
         env.close()
