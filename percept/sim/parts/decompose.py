@@ -176,20 +176,89 @@ def _merge_convex(verts: np.ndarray, pieces: list[list[int]]) -> list[list[int]]
 
 
 def band_levels(mesh: trimesh.Trimesh, max_bands: int = 12, min_band: float = 2e-4) -> np.ndarray:
-    """z levels bounding the slicing bands: the distinct vertex heights of a prismatic part,
-    or ``max_bands`` even bands when the part is curved along z."""
-    z0, z1 = mesh.bounds[:, 2]
-    levels = np.unique(np.round(mesh.vertices[:, 2] / min_band) * min_band)
-    levels = np.clip(levels, z0, z1)
-    levels = np.unique(np.concatenate([[z0, z1], levels]))
-    keep = [levels[0]]
-    for z in levels[1:]:
-        if z - keep[-1] >= min_band:
-            keep.append(z)
-    keep[-1] = z1
+    """z levels bounding the slicing bands: the distinct vertex heights of a prismatic part
+    (exact: heights closer than ``min_band`` to the previous level merge into it), or
+    ``max_bands`` even bands when the part is curved along z."""
+    z0, z1 = (float(z) for z in mesh.bounds[:, 2])
+    keep = [z0]
+    for z in np.unique(mesh.vertices[:, 2]):
+        if z - keep[-1] >= min_band and z1 - z >= min_band:
+            keep.append(float(z))
+    keep.append(z1)
     if len(keep) - 1 > max_bands:
         return np.linspace(z0, z1, max_bands + 1)
     return np.asarray(keep)
+
+
+def band_sections(mesh: trimesh.Trimesh, levels: np.ndarray) -> list:
+    """Cross-section of ``mesh`` in the middle of each band between consecutive ``levels``
+    (what :func:`sliced_convex_primitives` extrudes over the band)."""
+    return [section(mesh, 0.5 * (a + b)) for a, b in zip(levels[:-1], levels[1:])]
+
+
+def _chamfer_contact(tip, material, chamfer: float, tol: float) -> float | None:
+    """Height above the tip (m) at which a band whose lowest ``chamfer`` is bevelled at 45
+    degrees (section ``tip`` inset by ``chamfer - h`` at height h) first overlaps ``material``;
+    None if its full section does not."""
+    def overlaps(inset: float) -> bool:
+        a = tip.buffer(-inset - tol, join_style="mitre") if inset + tol > 0 else tip
+        return not a.is_empty and a.intersects(material) and a.intersection(material).area > tol * tol
+
+    if not overlaps(0.0):
+        return None
+    if overlaps(chamfer):
+        return 0.0
+    lo, hi = 0.0, chamfer  # overlaps(lo), not overlaps(hi): the material pokes in between lo and hi
+    for _ in range(16):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if overlaps(mid) else (lo, mid)
+    return chamfer - lo
+
+
+def first_contact(obj_levels: np.ndarray, obj_sections: list, rec_levels: np.ndarray,
+                  rec_sections: list, tol: float = 1e-5, chamfer: float = 0.0) -> tuple[float, int, int]:
+    """How far an object sinks straight down into a receptacle before it meets material:
+    (depth m, object band, receptacle band), or ``(inf, -1, -1)`` when it never does.
+
+    obj_levels / obj_sections: the object's bands, heights above its tip (tip at 0), with
+    their cross-sections. rec_levels / rec_sections: the receptacle's bands (z <= 0, its
+    top face at 0) with the material's cross-sections; both in the same xy frame, as mated.
+    The object's band i first overlaps receptacle band j when its bottom passes the band's
+    top, at depth ``-rec_levels[j + 1] + obj_levels[i]``; the result is the smallest such
+    depth over the pairs whose sections overlap (by more than ``tol``). ``inf``: the opening
+    goes through and nothing on the object is too wide for it. ``chamfer``: the lowest band's
+    45-degree lead-in (as :func:`sliced_convex_primitives` makes it), which lets the tip sink
+    further where material pokes less than the chamfer into its section (a tapered wall).
+
+    >>> import shapely.geometry as sg
+    >>> peg, floor = sg.box(-1, -1, 1, 1), sg.box(-3, -3, 3, 3)
+    >>> wall = floor.difference(sg.box(-1.2, -1.2, 1.2, 1.2))  # a 0.2 clearance around the peg
+    >>> first_contact([0, 5], [peg], [-8, -6, 0], [floor, wall])  # the tip on the floor, 6 deep
+    (6.0, 0, 0)
+    >>> first_contact([0, 5], [peg], [-6, 0], [wall])  # a through-hole
+    (inf, -1, -1)
+    >>> narrow = floor.difference(sg.box(-0.9, -0.9, 0.9, 0.9))  # pokes 0.1 into the peg
+    >>> d, i, j = first_contact([0, 5], [peg], [-8, -6, 0], [narrow, wall], chamfer=0.5)
+    >>> round(d, 3), i, j  # the 45-degree tip goes 0.4 into the narrowing before it touches
+    (6.4, 0, 0)
+    """
+    pairs = sorted((-float(rec_levels[j + 1]) + float(obj_levels[i]), i, j)
+                   for i in range(len(obj_sections)) for j in range(len(rec_sections)))
+    shrunk = [s.buffer(-tol) if not s.is_empty else s for s in obj_sections]
+    best = (float("inf"), -1, -1)
+    for depth, i, j in pairs:
+        if depth >= best[0]:
+            break
+        a, b = shrunk[i], rec_sections[j]
+        if a.is_empty or b.is_empty or not a.intersects(b):
+            continue
+        if i == 0 and chamfer > 0:
+            h = _chamfer_contact(obj_sections[0], b, chamfer, tol)
+            if h is not None and depth + h < best[0]:
+                best = (depth + h, i, j)
+        elif a.intersection(b).area > tol * tol:
+            best = (depth, i, j)
+    return best
 
 
 def prism_primitive(polygon: np.ndarray, z0: float, z1: float) -> Primitive:
