@@ -7,6 +7,11 @@ suite; Hydra composes them as ``{name: body}``, a plain string also works), ``ep
 (episodes filmed), ``out`` (None: ``outputs/eval/<suite>``, stable so that a rerun
 resumes), ``shard`` (``"i/n"``), ``fresh`` (discard earlier results), ``progress``,
 ``config_root`` (None: the repository's ``configs/``).
+
+A task that cannot be built (a missing or corrupt mesh, an invalid dimension or env key)
+raises :class:`TaskBuildError` before any episode runs, and so does a run in which every
+episode of a cell failed at setup (after the report is written); ``eval.py`` prints its
+one-line reason and exits with :attr:`TaskBuildError.exit_code` (2).
 """
 from __future__ import annotations
 
@@ -19,6 +24,54 @@ from typing import Any, Mapping
 
 from percept.eval.catalog import Catalog, check_keys, plain
 from percept.eval.specs import Cell, Suite
+
+
+class TaskBuildError(RuntimeError):
+    """A task of the suite cannot be built; the message is one line naming the task and the
+    reason (e.g. the mesh file). ``eval.py`` exits with ``exit_code``."""
+
+    exit_code = 2
+
+
+def _one_line(exc: BaseException) -> str:
+    text = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+    return " ".join(str(text).split())
+
+
+def check_tasks(suite: Suite) -> None:
+    """Build each distinct env config (a cell's task env with its controller's overrides) and
+    part of ``suite`` once; raise :class:`TaskBuildError` for the first that fails."""
+    from percept.eval.runner import deep_merge
+    from percept.sim.config import env_config_from_dict
+    from percept.sim.parts import make_part
+
+    envs, parts = set(), set()
+    for cell in suite.cells:
+        env = deep_merge(cell.task.env, cell.controller.env)
+        key = json.dumps(env, sort_keys=True, default=str)
+        if key in envs:
+            continue
+        envs.add(key)
+        try:
+            cfg = env_config_from_dict(env)
+            dims = dict(cfg.scene.part_dims or {})
+            part_key = json.dumps([cfg.scene.part, dims], sort_keys=True, default=str)
+            if part_key not in parts:
+                make_part(cfg.scene.part, **dims)
+                parts.add(part_key)
+        except Exception as exc:  # noqa: BLE001 - any failure to build is the task's
+            raise TaskBuildError(f"task {cell.task.name!r} cannot be built: {type(exc).__name__}: "
+                                 f"{_one_line(exc)}") from exc
+
+
+def check_setups(suite: Suite, records: list[dict]) -> None:
+    """Raise :class:`TaskBuildError` if every episode of some cell failed at setup."""
+    for cell in suite.cells:
+        recs = [r for r in records if r.get("fingerprint") == cell.fingerprint]
+        if recs and all(str(r.get("failure") or "").startswith("setup failed") for r in recs):
+            raise TaskBuildError(f"every episode of {' x '.join(cell.key)} ({len(recs)}) failed at setup: "
+                                 f"{' '.join(str(recs[0]['failure']).split())}")
+
 
 KEYS = {"suite", "task", "controller", "perturb", "episodes", "jobs", "seed", "videos", "out", "shard",
         "fresh", "progress", "config_root"}
@@ -75,6 +128,7 @@ def evaluate(cfg: Mapping[str, Any], config_root: str | Path | None = None) -> d
     os.environ.setdefault("MUJOCO_GL", "egl")
     catalog = Catalog(cfg.get("config_root") or config_root)
     suite = resolve_suite(cfg, catalog)
+    check_tasks(suite)
     out = Path(cfg.get("out") or default_out(suite, cfg.get("shard")))
     out.mkdir(parents=True, exist_ok=True)
     _write_config(out, cfg, suite)
@@ -93,6 +147,7 @@ def evaluate(cfg: Mapping[str, Any], config_root: str | Path | None = None) -> d
     write_json(out / "summary.json", summary)
     print(text)
     print(f"\n{len(records)} episodes in {wall:.1f} s -> {out}/report.md")
+    check_setups(suite, records)
     return summary
 
 
