@@ -49,7 +49,8 @@ def test_part_is_complete_and_compiles(name, parts):
     np.testing.assert_allclose(part.T_HO_seated[:3, :3], np.eye(3))
     assert part.T_HO_seated[2, 3] == pytest.approx(-part.insertion_depth)
     assert part.symmetry >= 0 and part.clearance > 0
-    assert 0 < part.depth_tol < part.insertion_depth and part.lateral_tol > 0 and part.angle_tol > 0
+    assert part.mating is not None
+    assert 0 < part.lateral_limit <= 3 * part.clearance and 0 < part.yaw_limit and 0 < part.tilt_limit < 0.2
     for body in (part.obj, part.receptacle):
         assert all(v.label in CLASS_IDS for v in body.visuals)
         assert body.visuals and body.collision

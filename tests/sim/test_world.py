@@ -11,7 +11,8 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from percept.geometry.camera import depth_to_points, project_points_world  # noqa: E402
-from percept.geometry.se3 import inv_pose, pose_error  # noqa: E402
+from percept.geometry.so3 import rot_y
+from percept.geometry.se3 import make_pose, inv_pose, pose_error  # noqa: E402
 from percept.sim.env import (  # noqa: E402
     CameraCalib, CameraImage, Command, EnvConfig, InsertionEnv, Observation, ReceptacleMotion, SimulationError,
 )
@@ -85,20 +86,24 @@ def test_observation_has_no_path_to_ground_truth():
     env.close()
 
 
-def test_knocked_object_moves_in_gripper():
+def test_grasp_holds_a_push_and_a_knock_moves_the_part_in_hand():
     env = _env()
     obs = env.reset(0)
     T_EO0 = inv_pose(env.ee.pose()) @ env.object_pose()
-    body = env.obj_body
-    for _ in range(2):  # 0.1 s push of 40 N sideways (60 N knocks it out of the hand)
-        env.data.xfrc_applied[body] = [40.0, 0, 0, 0, 0, 0]
+    for _ in range(2):  # 0.1 s push of 30 N sideways: the coupled grasp holds it
+        env.data.xfrc_applied[env.obj_body] = [30.0, 0, 0, 0, 0, 0]
         env.step(Command(obs.T_BE, 0.0))
-    env.data.xfrc_applied[body] = 0
+    env.data.xfrc_applied[env.obj_body] = 0
+    for _ in range(4):
+        env.step(Command(obs.T_BE, 0.0))
+    dt, dr = pose_error(T_EO0, inv_pose(env.ee.pose()) @ env.object_pose())
+    assert dt < 0.2e-3 and dr < np.deg2rad(0.2), (dt, dr)
+    # a knock (the perturbation's in-hand displacement) moves it and it stays held there
+    env.displace_object_in_hand(make_pose(rot_y(np.deg2rad(8.0)), [0.004, 0.0, 0.003]))
     for _ in range(10):
         env.step(Command(obs.T_BE, 0.0))
-    T_EO1 = inv_pose(env.ee.pose()) @ env.object_pose()
-    dt, dr = pose_error(T_EO0, T_EO1)
-    assert dt > 1e-3 or dr > np.deg2rad(1.0)
+    dt, dr = pose_error(T_EO0, inv_pose(env.ee.pose()) @ env.object_pose())
+    assert dt > 3e-3 and dr > np.deg2rad(6.0), (dt, dr)
     assert env.info().finger_contact  # still held, just moved
 
 
