@@ -6,8 +6,9 @@ measured end-effector pose (``obs.T_BE``), the nominal grasp from CAD
 grasped) and the receptacle pose it was told (``obs.T_BH_prior``; when the task sets
 ``prior_camera`` that pose was located through the camera's *believed* calibration,
 so T_BC noise reaches it). It moves above the believed hole, descends along the
-believed hole axis and pushes down with a force limit; it is done when pushed to the
-believed depth, when the descent stalls, or on timeout.
+believed hole axis and pushes down with a force limit; past the believed depth it keeps
+pressing compliantly until the stop is felt (axial wrist force, TCP at rest), holds and is
+done; it also ends when the descent stalls, or on timeout (see ScriptConfig).
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from percept.sim.env import Command, Observation
 
 @dataclass
 class DirectConfig(ScriptConfig):
-    """The shared approach / descend / push settings (see ScriptConfig)."""
+    """The shared approach / descend / push / press settings (see ScriptConfig)."""
 
 
 @register_controller("direct")
@@ -31,7 +32,7 @@ class DirectController:
 
     def __init__(self, knowledge: TaskKnowledge, cfg: DirectConfig):
         self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
-        self.script = ScriptedInsertion(cfg, self.part.insertion_depth, knowledge.dt)
+        self.script = ScriptedInsertion(cfg, self.part.insertion_depth, knowledge.dt, knowledge.impedance.K_t)
         self.T_goal = np.eye(4)
         self.up = np.array([0.0, 0.0, 1.0])
         self._trace: dict[str, list[float]] = {"believed_lateral_error_mm": [], "believed_depth_mm": []}

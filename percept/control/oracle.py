@@ -4,7 +4,7 @@ Every control period it reads ground truth through ``oracle_info`` (the only pat
 which :class:`~percept.sim.env.Info` reaches a controller), computes the end-effector
 pose that puts the object *as actually held* at the seated pose in the receptacle
 *where it actually is* (so it tracks a moving receptacle and corrects in-hand slips
-and knocks), then runs the shared approach / descend / push script. A lateral
+and knocks), then runs the shared approach / descend / push / press script. A lateral
 integral term removes the impedance lag (D v / K) when the hole moves.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ from percept.sim.env import Command, Info, Observation
 @dataclass
 class OracleConfig(ScriptConfig):
     """The shared script settings plus lateral_gain: integral gain (1/s) on the true lateral
-    object error while descending (0 disables it)."""
+    object error while descending and pressing (0 disables it)."""
 
     lateral_gain: float = 2.0
 
@@ -35,7 +35,7 @@ class OracleController:
     def __init__(self, knowledge: TaskKnowledge, cfg: OracleConfig, oracle_info: Callable[[], Info]):
         self.k, self.cfg, self._info = knowledge, cfg, oracle_info
         self.part = knowledge.part
-        self.script = ScriptedInsertion(cfg, self.part.insertion_depth, knowledge.dt)
+        self.script = ScriptedInsertion(cfg, self.part.insertion_depth, knowledge.dt, knowledge.impedance.K_t)
         self._bias = np.zeros(3)
         self._trace: dict[str, list[float]] = {"alignment_error_mm": [], "depth_remaining_mm": []}
 
@@ -53,7 +53,7 @@ class OracleController:
         up = info.T_BH[:3, 2]
         self._trace["alignment_error_mm"].append(1e3 * info.lateral_error)
         self._trace["depth_remaining_mm"].append(1e3 * info.depth_remaining)
-        if self.script.phase in ("descend", "push") and self.cfg.lateral_gain > 0:
+        if self.script.phase in ("descend", "push", "press", "hold") and self.cfg.lateral_gain > 0:
             err = T_goal_O[:3, 3] - info.T_BO[:3, 3]
             err -= up * float(up @ err)
             self._bias += self.cfg.lateral_gain * self.k.dt * err

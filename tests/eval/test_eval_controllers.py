@@ -93,3 +93,16 @@ def test_oracle_seats_every_part_pair(part):
     assert rec["success"], (part, rec["failure"], rec.get("pos_err_mm"), rec.get("rot_err_deg"))
     assert rec["pos_err_mm"] < 1.0 and rec["rot_err_deg"] < 1.0
     assert rec["trace"]["alignment_error_mm"]
+
+
+@pytest.mark.parametrize("ctrl", ["oracle", "direct"])
+def test_scripted_controllers_finish_against_the_stop(ctrl):
+    """Past the believed seated depth the script presses on (compliantly) until the stop is
+    felt: the part ends on it (the old script stopped 0.3-0.5 mm short), under a press force
+    far below what would crush it."""
+    cat = Catalog()
+    rec = run_episode(EpisodeJob(cat.task("default"), cat.controller(ctrl), cat.perturb("none"), 0, 7, "fp"))
+    phases = [p for _, p in rec["phases"]]
+    assert phases[-3:] == ["press", "hold", "done"], phases
+    assert abs(rec["depth_remaining_mm"]) < 0.2, rec["depth_remaining_mm"]
+    assert rec["peak_contact_force_N"] < 30.0
