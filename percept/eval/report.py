@@ -39,16 +39,28 @@ def pivot_table(cells: list[dict]) -> str:
     return markdown_table(["task", "perturbation"] + ctrls, body)
 
 
+def _penetration(c: dict) -> str:
+    """Deepest object-receptacle penetration of the cell against its honesty limit (mm)."""
+    if c.get("max_peak_penetration_mm") is None:
+        return "—"
+    lim = c.get("penetration_limit_mm")
+    return f"{c['max_peak_penetration_mm']:.3f}" + ("" if lim is None else f" / {lim:.3f}")
+
+
 def cell_table(cells: list[dict]) -> str:
+    """One row per cell: success, median errors and times, the deepest penetration against the
+    honesty limit ("max / limit" mm), physics violations (episodes failed by the limit) and
+    failure counts."""
     header = ["task", "controller", "perturbation", "success", "pos err mm", "rot err deg", "inserted mm",
-              "sim s", "wall s", "steps", "peak F N", "failures"]
+              "sim s", "wall s", "steps", "peak F N", "peak pen mm", "physics violations", "failures"]
     body = []
     for c in cells:
         fails = ", ".join(f"{k} x{v}" for k, v in sorted(c["failures"].items())) or "—"
         body.append([c["task"], c["controller"], c["perturbation"], _rate(c), _fmt(c["median_pos_err_mm"]),
                      _fmt(c["median_rot_err_deg"]), _fmt(c["median_insertion_depth_mm"], 1),
                      _fmt(c["median_sim_time_s"], 1), _fmt(c["median_wall_time_s"], 2),
-                     _fmt(c["median_control_steps"], 0), _fmt(c["median_peak_contact_force_N"], 1), fails])
+                     _fmt(c["median_control_steps"], 0), _fmt(c["median_peak_contact_force_N"], 1),
+                     _penetration(c), str(c.get("physics_violations", 0)), fails])
     return markdown_table(header, body)
 
 
@@ -225,7 +237,9 @@ def write_report(out_dir: str | Path, suite_name: str, cells: list[dict], record
             if key in seen:
                 continue
             seen.add(key)
-            lines.append(f"- {r['controller']} | {r['task']} | {r['perturbation']} ep {r['episode']} (seed {r['seed']}): {r['failure']}")
+            detail = f" ({r['failure_detail']})" if r.get("failure_detail") else ""
+            lines.append(f"- {r['controller']} | {r['task']} | {r['perturbation']} ep {r['episode']} (seed {r['seed']}): "
+                         f"{r['failure']}{detail}")
         lines.append("")
     tmp = out / "report.md.tmp"
     tmp.write_text("\n".join(lines))

@@ -25,6 +25,7 @@ MEDIANS = {
     "wall_time_s": "median_wall_time_s",
     "control_steps": "median_control_steps",
     "peak_contact_force_N": "median_peak_contact_force_N",
+    "peak_penetration_mm": "median_peak_penetration_mm",
 }
 
 
@@ -117,7 +118,18 @@ def summarize_cell(records: list[dict]) -> dict:
         out[name] = _median([r.get(field) for r in records])
     out["median_sim_time_success_s"] = _median([r.get("sim_time_s") for r in records if r["success"]])
     out["failures"] = dict(Counter(failure_kind(r.get("failure")) for r in records if not r["success"]))
+    out["physics_violations"] = sum(is_physics_violation(r) for r in records)
+    pens = [r.get("peak_penetration_mm") for r in records if r.get("peak_penetration_mm") is not None]
+    out["max_peak_penetration_mm"] = max(pens) if pens else None
+    lims = [r.get("penetration_limit_mm") for r in records if r.get("penetration_limit_mm") is not None]
+    out["penetration_limit_mm"] = min(lims) if lims else None
     return out
+
+
+def is_physics_violation(rec: dict) -> bool:
+    """Whether an episode broke the honesty limit (its flag, or its failure reason in records
+    that predate the flag)."""
+    return bool(rec.get("physics_violation")) or failure_kind(rec.get("failure")) == "physics_violation"
 
 
 def summarize(records: Iterable[dict], order: list[tuple] | None = None) -> list[dict]:

@@ -54,10 +54,18 @@ def deep_merge(a: dict, b: dict) -> dict:
 
 
 @functools.lru_cache(maxsize=32)
-def _part(name: str, dims: tuple):
+def _cached_part(name: str, dims: tuple):
+    """The built part, cached per process (read-only arrays: nothing may edit the master)."""
+    from percept.control.base import frozen_copy
     from percept.sim.parts import make_part
 
-    return make_part(name, **dict(dims))
+    return frozen_copy(make_part(name, **dict(dims)))
+
+
+def _part(name: str, dims: tuple):
+    """A fresh deep copy of the cached part for one episode's env, so that nothing done to
+    one episode's part (by its env or anyone holding it) reaches a later episode."""
+    return copy.deepcopy(_cached_part(name, dims))
 
 
 def _make_env(env_dict: dict):
@@ -91,6 +99,30 @@ def final_errors(part, T_HO: np.ndarray) -> dict:
     }
 
 
+#: Failures that outrank a physics violation: the final state says nothing about the controller.
+_HARD_FAILURES = ("diverged", "controller raised")
+
+
+def judge(failure: str | None, seated: bool, physics_violation: bool) -> tuple[str | None, bool]:
+    """(failure, success) of an episode from its loop failure (None, a timeout, ...), whether
+    the object ends seated, and whether the physics was violated on the way (the object
+    went deeper into the receptacle than the honesty limit allows). A violation is never a
+    success; it replaces ``not_seated`` and the time limits as the reason, but not a
+    divergence or a raising controller.
+
+    >>> judge(None, True, False), judge(None, True, True), judge("timeout_sim", True, False)
+    ((None, True), ('physics_violation', False), (None, True))
+    """
+    hard = (failure or "").startswith(_HARD_FAILURES)
+    if hard:
+        return failure, False
+    if physics_violation:
+        return "physics_violation", False
+    if seated:
+        return None, True
+    return failure or "not_seated", False
+
+
 def run_episode(job: EpisodeJob) -> dict:
     """Run one episode; never raises for episode-level faults (they become the record's failure)."""
     from percept.control import TaskKnowledge, controller_class, make_controller
@@ -102,7 +134,9 @@ def run_episode(job: EpisodeJob) -> dict:
     rec = {"task": job.task.name, "controller": job.controller.name, "perturbation": job.perturb.name,
            "episode": job.episode, "seed": job.seed, "fingerprint": job.fingerprint,
            "success": False, "failure": None, "end": None, "control_steps": 0, "sim_time_s": 0.0,
-           "final_phase": None, "phases": [], "trace": {}, "events": [], "video": None}
+           "final_phase": None, "phases": [], "trace": {}, "events": [], "video": None,
+           "peak_penetration_mm": None, "penetration_limit_mm": None, "physics_violation": False,
+           "failure_detail": None}
     env = recorder = None
     failure = end = None
     try:
@@ -137,16 +171,21 @@ def run_episode(job: EpisodeJob) -> dict:
         failure, end = _loop(job, env, ctrl, obs, hooks, rng, rec, recorder, t_wall, Action, SimulationError)
     if env is not None and not str(end).startswith("setup"):
         try:
+            from percept.sim.success import penetration_limit
+
+            rec["penetration_limit_mm"] = 1e3 * float(penetration_limit(env.part))
             info = env.info()
             rec.update(final_errors(env.part, info.T_HO))
             rec["peak_contact_force_N"] = float(info.peak_contact_force)
+            rec["peak_penetration_mm"] = 1e3 * float(info.peak_penetration)
+            rec["physics_violation"] = bool(info.physics_violation)
             rec["sim_time_s"] = float(info.t)
-            seated = bool(info.seated) and not (failure or "").startswith(("diverged", "controller raised"))
-            rec["success"] = seated
-            if not seated and failure is None:
-                failure = "not_seated"
-            if seated:
-                failure = None
+            failure, rec["success"] = judge(failure, bool(info.seated), bool(info.physics_violation))
+            if rec["physics_violation"]:
+                rec["failure_detail"] = (f"peak object-receptacle penetration {rec['peak_penetration_mm']:.3f} mm "
+                                         f"> limit {rec['penetration_limit_mm']:.3f} mm")
+                rec["events"].append({"physics_violation": {"peak_penetration_mm": rec["peak_penetration_mm"],
+                                                            "penetration_limit_mm": rec["penetration_limit_mm"]}})
         except Exception as exc:  # noqa: BLE001 - NaN state after divergence
             failure = failure or f"diverged: {type(exc).__name__}: {exc}"
     if recorder is not None:
