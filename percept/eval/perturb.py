@@ -65,17 +65,20 @@ class InHandNoise:
 
 @dataclass
 class YawOffset:
-    """Initial object yaw about the hole axis (Insert-One Table I offsets). ``deg``: a fixed
-    offset; ``choices``: if given, one is drawn per episode instead."""
+    """Receptacle yaw the robot does not know (Insert-One Table I offsets: 0, +-30, +-45 deg):
+    the receptacle stands rotated by the angle about its own z axis (``EnvConfig.receptacle_yaw``,
+    added to any yaw already set) while the told pose T_BH_prior and the in-hand start pose
+    still assume the configured one, so the angle shows up neither in the measured T_BE nor
+    in the prior; only perception (or ground truth) can find it. ``deg``: a fixed angle;
+    ``choices``: if given, one of these (deg) is drawn per episode instead. Symmetric
+    mating (a round peg) is unaffected modulo its symmetry."""
 
     deg: float = 30.0
     choices: list | None = None
 
     def configure(self, env: dict, rng: np.random.Generator) -> None:
         deg = float(rng.choice(self.choices)) if self.choices else self.deg
-        off = _start_offset(env)
-        off[3] += float(np.deg2rad(deg))
-        env["start_offset"] = off
+        env["receptacle_yaw"] = float(env.get("receptacle_yaw", 0.0)) + float(np.deg2rad(deg))
 
 
 @dataclass

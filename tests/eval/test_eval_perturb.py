@@ -25,7 +25,8 @@ def test_effects_compose_and_convert_units():
     assert cfg.prior_camera == "front"
     dx, dy, dz, yaw = cfg.start_offset
     assert np.hypot(dx, dy) == pytest.approx(0.15) and dz == pytest.approx(0.05)
-    assert yaw == pytest.approx(np.deg2rad(-45))
+    assert yaw == 0.0  # the yaw offset turns the receptacle, not the start pose
+    assert cfg.receptacle_yaw == pytest.approx(np.deg2rad(-45))
     assert cfg.receptacle_motion.velocity == pytest.approx((0.002, 0, 0)) and cfg.receptacle_motion.distance == 0.1
     assert cfg.appearance.lighting and cfg.appearance.table_texture and cfg.scene.distractors == 3
 
@@ -45,3 +46,45 @@ def test_knock_displaces_the_held_object():
     (ev,) = [e["knock"] for e in rec["events"] if "knock" in e]
     assert abs(ev["dx_mm"]) <= 10 and abs(ev["dz_mm"]) <= 10 and abs(ev["rot_deg"]) <= 10
     assert abs(ev["dx_mm"]) + abs(ev["dz_mm"]) > 0.5
+
+
+def _yaw_env(effects, seed=3):
+    from percept.sim.env import InsertionEnv
+
+    env_dict, _ = apply_effects(effects, {"scene": {"part": "square_peg_square_hole"}}, np.random.default_rng(seed))
+    env = InsertionEnv(env_config_from_dict(env_dict))
+    return env_dict, env, env.reset(seed)
+
+
+def _yaw(R):
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+@pytest.mark.parametrize("effect", [{"deg": 30.0}, {"deg": -45.0}, {"choices": [-45, -30, 30, 45]}])
+def test_yaw_offset_turns_the_receptacle_where_neither_t_be_nor_the_prior_shows_it(effect):
+    from percept.geometry.se3 import inv_pose
+
+    d0, env0, obs0 = _yaw_env([])
+    d1, env1, obs1 = _yaw_env([["yaw_offset", effect]])
+    drawn = d1["receptacle_yaw"]
+    if "choices" in effect:
+        assert np.rad2deg(drawn) == pytest.approx(min(effect["choices"], key=lambda c: abs(np.deg2rad(c) - drawn)))
+    else:
+        assert drawn == pytest.approx(np.deg2rad(effect["deg"]))
+    # What a controller sees is unchanged: the measured T_BE, the wrench and the prior.
+    np.testing.assert_array_equal(obs1.T_BE, obs0.T_BE)
+    np.testing.assert_array_equal(obs1.T_BH_prior, obs0.T_BH_prior)
+    np.testing.assert_allclose(obs1.wrench, obs0.wrench, atol=1e-9)
+    # The true receptacle stands turned by the drawn angle about its own z, relative to the prior.
+    info0, info1 = env0.info(), env1.info()
+    np.testing.assert_allclose(info0.T_BH, obs0.T_BH_prior, atol=1e-9)
+    rel = inv_pose(obs1.T_BH_prior) @ info1.T_BH
+    assert _yaw(rel[:3, :3]) == pytest.approx(drawn, abs=1e-6)
+    np.testing.assert_allclose(rel[:3, 3], 0.0, atol=1e-9)
+    np.testing.assert_allclose(rel[2, :3], [0, 0, 1], atol=1e-9)
+    # ... so the object, held as before, is off in yaw by that angle (modulo the square's 90 deg).
+    period = np.pi / 2
+    off = (info1.yaw_error + drawn + period / 2) % period - period / 2  # +-45 deg are the same
+    assert abs(off) < np.deg2rad(0.5) and abs(info0.yaw_error) < np.deg2rad(0.5)
+    env0.close()
+    env1.close()
