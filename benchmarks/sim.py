@@ -3,11 +3,11 @@
     python benchmarks/sim.py [--parts round_peg_round_hole ...] [--quick]
 
 Prints progress to stderr and one JSON object as the last line of stdout.
-Physics: the env pressing the part straight down from the aligned in-hand pose at
-10 mm/s for 3 s of sim time (contacts with the receptacle included);
+Physics: the env inserting the part straight down from the aligned in-hand pose at
+80 mm/s (set-point) and pressing it seated with 30 N, 3 s of sim time in all;
 ``env_steps_per_s`` counts env.step overhead (set-point interpolation, checks,
-contact-force bookkeeping), ``raw_steps_per_s`` times mj_step alone from the
-same mid-insertion state. Single process, so both are per core.
+contact bookkeeping), ``raw_steps_per_s_pressed`` times mj_step alone from the
+pressed, seated state. Single process, so both are per core.
 """
 from __future__ import annotations
 
@@ -28,25 +28,31 @@ from percept.sim.parts import part_names  # noqa: E402
 from percept.sim.scene import CameraSpec, SceneConfig, default_cameras  # noqa: E402
 
 
-def physics(part: str, sim_s: float) -> dict:
+def physics(part: str, sim_s: float, press_N: float = 30.0) -> dict:
+    """Approach, insert and press the seated part with ``press_N`` (the set-point below the
+    seated pose by press_N / K_z), then hold: ``sim_s`` of sim time in all. The raw rate is
+    timed from the pressed, seated state (the contact-heaviest moment of an insertion)."""
     env = InsertionEnv(EnvConfig(scene=SceneConfig(part=part)))
     obs = env.reset(0)
     T = obs.T_BE.copy()
+    z_end = T[2, 3] - env.cfg.approach_height - env.part.insertion_depth - press_N / env.cfg.scene.impedance.K_t[2]
     n = int(sim_s * env.cfg.control_hz)
     t0 = time.perf_counter()
-    for k in range(n):
+    for _ in range(n):
         T = T.copy()
-        T[2, 3] -= 0.010 / env.cfg.control_hz
+        T[2, 3] = max(z_end, T[2, 3] - 0.080 / env.cfg.control_hz)
         obs = env.step(Command(T, 0.0))
-        if k == n // 2:
-            snap = mujoco.MjData(env.model)
-            mujoco.mj_copyData(snap, env.model, env.data)
     env_rate = n * env.n_steps / (time.perf_counter() - t0)
+    info = env.info()
+    snap = mujoco.MjData(env.model)
+    mujoco.mj_copyData(snap, env.model, env.data)
     t0 = time.perf_counter()
     mujoco.mj_step(env.model, snap, nstep=2000)
     raw_rate = 2000 / (time.perf_counter() - t0)
-    return {"env_steps_per_s": round(env_rate), "raw_steps_per_s": round(raw_rate),
-            "contacts_mid": int(snap.ncon), "seated": bool(env.info().seated)}
+    return {"env_steps_per_s": round(env_rate), "raw_steps_per_s_pressed": round(raw_rate),
+            "contacts_pressed": int(snap.ncon), "seated": bool(info.seated),
+            "press_force_N": round(float(info.object_contact_force), 1),
+            "peak_penetration_mm": round(1e3 * float(info.peak_penetration), 4)}
 
 
 def rendering(repeats: int) -> dict:
@@ -75,13 +81,13 @@ def rendering(repeats: int) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parts", nargs="*", default=None)
-    ap.add_argument("--quick", action="store_true", help="fewer repeats, 1 s of physics")
+    ap.add_argument("--quick", action="store_true", help="fewer render repeats, 2 s of physics")
     args = ap.parse_args()
     parts = args.parts or part_names()
     result = {"mujoco": mujoco.__version__, "physics": {}, "render": {}}
     for p in parts:
         print(f"physics {p}", file=sys.stderr)
-        result["physics"][p] = physics(p, 1.0 if args.quick else 3.0)
+        result["physics"][p] = physics(p, 2.0 if args.quick else 3.0)
     print("rendering", file=sys.stderr)
     result["render"] = rendering(10 if args.quick else 50)
     print("scripted insertion", file=sys.stderr)
@@ -91,8 +97,8 @@ def main() -> None:
     result["scripted_insertion"] = {"part": demo["part"], "success": demo["success"],
                                     "sim_time_s": round(demo["sim_time_s"], 2),
                                     "wall_time_s": round(time.perf_counter() - t0, 2)}
-    rates = [v["raw_steps_per_s"] for v in result["physics"].values()]
-    result["physics_min_raw_steps_per_s"] = int(np.min(rates))
+    rates = [v["raw_steps_per_s_pressed"] for v in result["physics"].values()]
+    result["physics_min_raw_steps_per_s_pressed"] = int(np.min(rates))
     print(json.dumps(result))
 
 
