@@ -276,27 +276,25 @@ class InsertionEnv:
                 out[cam.name] = CameraCalib(K, "hand", T_EC=T_EC @ noise)
         return out
 
+    def _object_contacts(self, other: np.ndarray, exclude: bool = False) -> np.ndarray:
+        """(ncon,) bool: contacts of the object with a geom flagged in ``other`` (ngeom,), or
+        with ``exclude``: contacts of the object that involve no such geom."""
+        geoms = self.data.contact.geom[: self.data.ncon]
+        touches = other[geoms].any(axis=1)
+        return self._is_obj_geom[geoms].any(axis=1) & (~touches if exclude else touches)
+
     def _object_receptacle_penetration(self) -> float:
         """Deepest current object-receptacle contact penetration (m, >= 0)."""
-        d = self.data
-        n = d.ncon
-        if n == 0:
-            return 0.0
-        geoms = d.contact.geom[:n]
-        pair = (self._is_obj_geom[geoms].any(axis=1) & self._is_rec_geom[geoms].any(axis=1))
+        pair = self._object_contacts(self._is_rec_geom)
         if not pair.any():
             return 0.0
-        return float(max(0.0, -d.contact.dist[:n][pair].min()))
+        return float(max(0.0, -self.data.contact.dist[: self.data.ncon][pair].min()))
 
     def _object_contact_force(self) -> float:
         """Sum of contact normal forces on the object from everything but the pads (N)."""
-        d = self.data
-        n = d.ncon
-        if n == 0:
-            return 0.0
-        geoms = d.contact.geom[:n]
+        d, n = self.data, self.data.ncon
         # Object against anything but the finger pads: the insertion force, not the grip.
-        on_obj = self._is_obj_geom[geoms].any(axis=1) & ~self._is_pad_geom[geoms].any(axis=1)
+        on_obj = self._object_contacts(self._is_pad_geom, exclude=True)
         if not on_obj.any():
             return 0.0
         adr = d.contact.efc_address[:n][on_obj]
