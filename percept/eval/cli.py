@@ -41,11 +41,10 @@ def _one_line(exc: BaseException) -> str:
 def check_tasks(suite: Suite) -> None:
     """Build each distinct env config (a cell's task env with its controller's overrides) and
     part of ``suite`` once; raise :class:`TaskBuildError` for the first that fails."""
-    from percept.eval.runner import deep_merge
+    from percept.eval.runner import cached_part, deep_merge, part_key
     from percept.sim.config import env_config_from_dict
-    from percept.sim.parts import make_part
 
-    envs, parts = set(), set()
+    envs = set()
     for cell in suite.cells:
         env = deep_merge(cell.task.env, cell.controller.env)
         key = json.dumps(env, sort_keys=True, default=str)
@@ -54,11 +53,7 @@ def check_tasks(suite: Suite) -> None:
         envs.add(key)
         try:
             cfg = env_config_from_dict(env)
-            dims = dict(cfg.scene.part_dims or {})
-            part_key = json.dumps([cfg.scene.part, dims], sort_keys=True, default=str)
-            if part_key not in parts:
-                make_part(cfg.scene.part, **dims)
-                parts.add(part_key)
+            cached_part(cfg.scene.part, part_key(cfg.scene.part_dims))  # the build episodes reuse (jobs=1)
         except Exception as exc:  # noqa: BLE001 - any failure to build is the task's
             raise TaskBuildError(f"task {cell.task.name!r} cannot be built: {type(exc).__name__}: "
                                  f"{_one_line(exc)}") from exc

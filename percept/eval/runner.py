@@ -54,7 +54,7 @@ def deep_merge(a: dict, b: dict) -> dict:
 
 
 @functools.lru_cache(maxsize=32)
-def _cached_part(name: str, dims: tuple):
+def cached_part(name: str, dims: tuple):
     """The built part, cached per process (read-only arrays: nothing may edit the master)."""
     from percept.control.base import frozen_copy
     from percept.sim.parts import make_part
@@ -62,10 +62,15 @@ def _cached_part(name: str, dims: tuple):
     return frozen_copy(make_part(name, **dict(dims)))
 
 
+def part_key(dims: dict | None) -> tuple:
+    """Hashable form of a scene's ``part_dims`` for :func:`cached_part`."""
+    return tuple(sorted((dims or {}).items()))
+
+
 def _part(name: str, dims: tuple):
     """A fresh deep copy of the cached part for one episode's env, so that nothing done to
     one episode's part (by its env or anyone holding it) reaches a later episode."""
-    return copy.deepcopy(_cached_part(name, dims))
+    return copy.deepcopy(cached_part(name, dims))
 
 
 def _make_env(env_dict: dict):
@@ -74,7 +79,7 @@ def _make_env(env_dict: dict):
     from percept.sim.scene import build_scene
 
     cfg = env_config_from_dict(env_dict)
-    part = _part(cfg.scene.part, tuple(sorted((cfg.scene.part_dims or {}).items())))
+    part = _part(cfg.scene.part, part_key(cfg.scene.part_dims))
     return InsertionEnv(cfg, scene=build_scene(cfg.scene, part=part))
 
 

@@ -330,9 +330,8 @@ class InsertionEnv:
         T_BO, T_BH = self.object_pose(), self.receptacle_pose()
         T_HO = inv_pose(T_BH) @ T_BO
         depth, lateral, tilt, yaw = seat_errors(self.part, T_HO)
-        geoms = d.contact.geom[: d.ncon]
-        pads = np.isin(geoms, self.pad_geoms).any(axis=1) & np.isin(geoms, self.obj_geoms).any(axis=1)
-        pad_ids = set(geoms[pads].ravel().tolist()) & set(self.pad_geoms.tolist())
+        pads = self._object_contacts(self._is_pad_geom)
+        pad_ids = set(d.contact.geom[: d.ncon][pads].ravel().tolist()) & set(self.pad_geoms.tolist())
         return Info(
             t=float(d.time), T_BO=T_BO, T_BH=T_BH, T_BE=self.ee.pose(), T_HO=T_HO,
             depth_remaining=depth, lateral_error=lateral, tilt_error=tilt, yaw_error=yaw,

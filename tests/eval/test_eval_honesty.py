@@ -162,7 +162,7 @@ def fresh_impedance_K_t():
 def test_cached_parts_are_read_only_and_handed_out_as_copies():
     dims = ()
     a, b = runner._part("round_peg_round_hole", dims), runner._part("round_peg_round_hole", dims)
-    master = runner._cached_part("round_peg_round_hole", dims)
+    master = runner.cached_part("round_peg_round_hole", dims)
     assert a is not b and a is not master and a.grasp is not master.grasp
     with pytest.raises(ValueError):
         master.T_HO_seated[2, 3] += 0.001

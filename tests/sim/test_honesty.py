@@ -85,7 +85,7 @@ def _shape(polys, dx=0.0, dy=0.0, yaw=0.0):
     return shapely.affinity.translate(shapely.affinity.rotate(s, yaw, origin=(0, 0), use_radians=True), dx, dy)
 
 
-@pytest.mark.parametrize("name", [p for p in PARTS if p != "user_mesh"] + ["user_mesh"])
+@pytest.mark.parametrize("name", PARTS)
 def test_no_seated_pose_needs_rigid_overlap(name, parts):
     part = parts[name]
     m = part.mating
