@@ -54,14 +54,19 @@ def _convert(hint: Any, val: Any, path: str) -> Any:
     return val
 
 
+def check_keys(values: Mapping, valid: set | list, where: str) -> None:
+    """Raise :class:`ConfigError` naming every key of ``values`` not in ``valid``."""
+    unknown = sorted(set(values) - set(valid))
+    if unknown:
+        raise ConfigError(f"unknown key(s) {unknown} in {where}; valid keys: {sorted(valid)}")
+
+
 def from_dict(cls: type, values: Mapping[str, Any] | None, where: str = "") -> Any:
     """Build dataclass ``cls`` from ``values``; unknown keys raise :class:`ConfigError`."""
     values = dict(values or {})
     names = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(values) - set(names))
     where = where or cls.__name__
-    if unknown:
-        raise ConfigError(f"unknown key(s) {unknown} in {where}; valid keys: {sorted(names)}")
+    check_keys(values, names, where)
     hints = typing.get_type_hints(cls)
     kwargs = {k: _convert(hints.get(k), v, f"{where}.{k}") for k, v in values.items()}
     try:
@@ -71,13 +76,23 @@ def from_dict(cls: type, values: Mapping[str, Any] | None, where: str = "") -> A
 
 
 def to_plain(obj: Any) -> Any:
-    """Dataclass -> nested dicts/lists of plain values (for writing resolved configs)."""
-    if dataclasses.is_dataclass(obj):
+    """Dataclasses, OmegaConf containers, mappings, tuples, numpy arrays and scalars ->
+    nested dicts / lists of plain values (for writing resolved configs and JSON).
+
+    >>> import numpy as np
+    >>> to_plain({"a": (1, np.float32(2.5)), "b": np.eye(2, dtype=int)})
+    {'a': [1, 2.5], 'b': [[1, 0], [0, 1]]}
+    """
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: to_plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if type(obj).__module__.startswith("omegaconf"):
+        from omegaconf import OmegaConf
+
+        return to_plain(OmegaConf.to_container(obj, resolve=True))
+    if isinstance(obj, Mapping):
+        return {k: to_plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_plain(v) for v in obj]
-    if isinstance(obj, dict):
-        return {k: to_plain(v) for k, v in obj.items()}
     if hasattr(obj, "tolist"):
         return obj.tolist()
     return obj
