@@ -33,21 +33,7 @@ def u16_to_depth(depth_u16: np.ndarray) -> np.ndarray:
     return np.asarray(depth_u16, np.float32) * np.float32(DEPTH_SCALE)
 
 
-def part_keypoints(part: PartPair) -> tuple[np.ndarray, np.ndarray, bool]:
-    """(corners (4, 3), keypoints kp0..kp3 (4, 3), derived) in frame H, metres.
-
-    Parts declare kp0 (hole centre), kp1 (+x), kp2 (+y), kp3 (-x). For a part that does
-    not, they are derived from its declared points: kp0 = hole_centre and kp1, kp2, kp3 =
-    midpoints of the top-face edges on +x (corner1-corner2), +y (corner2-corner3) and -x
-    (corner3-corner0); ``derived`` is then True.
-    """
-    kp = part.keypoints_H
-    corners = np.stack([np.asarray(kp[n], float) for n in CORNER_NAMES])
-    if all(n in kp for n in KEYPOINT_NAMES):
-        return corners, np.stack([np.asarray(kp[n], float) for n in KEYPOINT_NAMES]), False
-    c = corners
-    kps = np.stack([np.asarray(kp["hole_centre"], float), (c[1] + c[2]) / 2, (c[2] + c[3]) / 2, (c[3] + c[0]) / 2])
-    return corners, kps, True
+from percept.sim.parts.keypoints import part_keypoints  # noqa: E402,F401  (moved to percept.sim.parts)
 
 
 def project_H(points_H: np.ndarray, T_CH: np.ndarray, K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
@@ -78,33 +64,7 @@ def polygon_mask(uv: np.ndarray, height: int, width: int) -> np.ndarray:
     return mask
 
 
-def ring_geometry(part: PartPair) -> dict:
-    """Geometry of the ring face (frame H) from the part's params and its "receptacle_feature" meshes.
-
-    Returns r_in / r_out (``params["ring_inner_radius"/"ring_outer_radius"]``, else the
-    extreme radii of the feature meshes' vertices), z (face height: the feature meshes'
-    top), r_groove (radius at which groove centres are sampled: r_in + groove_depth / 2,
-    the middle of the slots, when the part gives ``groove_depth``; else mid-way between
-    r_in and r_out) and the groove angles (rad about H's +z from +x, ``params["groove_angles"]``).
-    """
-    feats = [v.mesh for v in part.receptacle.visuals if v.label == "receptacle_feature"]
-    if not feats:
-        raise ValueError(f"part {part.name!r} has no 'receptacle_feature' visual (ring face); "
-                         "ring_seg needs a ring part such as 'ring_connector'")
-    V = np.concatenate([np.asarray(m.vertices) for m in feats])
-    r = np.hypot(V[:, 0], V[:, 1])
-    p = part.params
-    r_in = float(p.get("ring_inner_radius", r.min()))
-    r_out = float(p.get("ring_outer_radius", r.max()))
-    z = float(V[:, 2].max())
-    if "groove_radius" in p:
-        r_groove = float(p["groove_radius"])
-    elif "groove_depth" in p:
-        r_groove = r_in + 0.5 * float(p["groove_depth"])
-    else:
-        r_groove = 0.5 * (r_in + r_out)
-    angles = np.asarray(p.get("groove_angles", []), float).reshape(-1)
-    return {"r_in": r_in, "r_out": r_out, "z": z, "r_groove": r_groove, "groove_angles": angles}
+from percept.sim.parts.keypoints import ring_geometry  # noqa: E402,F401  (moved to percept.sim.parts)
 
 
 def circle_ellipse(radius: float, z: float, T_CH: np.ndarray, K: Intrinsics, n: int = 72) -> np.ndarray:

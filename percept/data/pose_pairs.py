@@ -59,10 +59,7 @@ class PosePairsConfig(KindConfig):
             raise ValueError("distractor_fraction must be in [0, 1]")
 
 
-def bottleneck_pose(part, height: float, yaw_deg: float) -> np.ndarray:
-    """T_HE* (see the module docstring)."""
-    lift = make_pose(t=[0.0, 0.0, height])
-    return lift @ part.T_HO_seated @ part.grasp.T_OG @ make_pose(rot_z(np.deg2rad(yaw_deg)))
+from percept.sim.parts.poses import bottleneck_pose  # noqa: E402  (moved to percept.sim.parts)
 
 
 class PosePairsGenerator(PartsGenerator):

@@ -84,24 +84,10 @@ def _make_env(env_dict: dict):
 
 
 def final_errors(part, T_HO: np.ndarray) -> dict:
-    """Errors of the object against the seated pose (mm, deg), modulo the part's symmetry."""
-    from percept.geometry.se3 import inv_pose
-    from percept.geometry.so3 import rotation_angle, rot_z
-    from percept.sim.env import seat_errors
+    """:func:`percept.sim.success.final_errors` (imported on first use: this module stays light)."""
+    from percept.sim.success import final_errors as _final_errors
 
-    depth, lateral, tilt, yaw = seat_errors(part, T_HO)
-    T_err = inv_pose(part.T_HO_seated) @ T_HO
-    R = T_err[:3, :3]
-    if part.symmetry == 0:
-        rot = tilt
-    else:
-        rot = min(rotation_angle(R @ rot_z(2 * np.pi * k / part.symmetry)) for k in range(part.symmetry))
-    return {
-        "pos_err_mm": 1e3 * float(np.linalg.norm(T_err[:3, 3])), "rot_err_deg": float(np.rad2deg(rot)),
-        "lateral_err_mm": 1e3 * lateral, "depth_remaining_mm": 1e3 * depth,
-        "tilt_err_deg": float(np.rad2deg(tilt)), "yaw_err_deg": float(np.rad2deg(yaw)),
-        "insertion_depth_mm": 1e3 * (part.insertion_depth - depth),
-    }
+    return _final_errors(part, T_HO)
 
 
 #: Failures that outrank a physics violation: the final state says nothing about the controller.

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from percept.geometry.se3 import inv_pose
+from percept.geometry.so3 import rot_z, rotation_angle
 from percept.sim.parts import PartPair
 from percept.sim.parts.base import SEAT_DEPTH_TOL
 from percept.sim.parts.mating import overlap_depth
@@ -25,8 +26,8 @@ RATED_PENETRATION = 0.05e-3
 #: penetration at 40 N (<= 0.02 mm measured), far below every clearance (>= 0.1 mm).
 FIT_TOL = 0.02e-3
 
-__all__ = ["FIT_TOL", "RATED_PENETRATION", "SEAT_DEPTH_TOL", "in_plane_error", "is_seated",
-           "penetration_limit", "seat_errors"]
+__all__ = ["FIT_TOL", "RATED_PENETRATION", "SEAT_DEPTH_TOL", "final_errors", "in_plane_error", "is_seated",
+           "penetration_limit", "rotation_error", "seat_errors"]
 
 
 def penetration_limit(part: PartPair) -> float:
@@ -58,6 +59,37 @@ def seat_errors(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float, 
         period = 2 * np.pi / part.symmetry
         yaw = float((yaw + period / 2) % period - period / 2)
     return depth_remaining, lateral, tilt, yaw
+
+
+def rotation_error(part: PartPair, T_HO: np.ndarray) -> float:
+    """Geodesic rotation error (rad, in [0, pi]) of ``T_HO`` against the seated pose, modulo
+    the part's symmetry about H's z: the smallest angle over the ``symmetry`` equivalent
+    seated orientations (n-fold: turns of 2 pi k / n about z). Round parts (symmetry 0)
+    count only the tilt; polarised parts (symmetry 1) the full rotation."""
+    T_err = inv_pose(part.T_HO_seated) @ T_HO
+    R = T_err[:3, :3]
+    n = int(part.symmetry)
+    if n < 0:
+        raise ValueError(f"part {part.name!r}: symmetry must be >= 0, got {part.symmetry}")
+    if n == 0:
+        return float(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))
+    return min(rotation_angle(R @ rot_z(2 * np.pi * k / n)) for k in range(n))
+
+
+def final_errors(part: PartPair, T_HO: np.ndarray) -> dict[str, float]:
+    """Errors of the object pose ``T_HO`` (frame H) against the seated pose, modulo the
+    part's symmetry, in mm and degrees: pos_err_mm (object origin distance), rot_err_deg
+    (:func:`rotation_error`), lateral_err_mm, depth_remaining_mm, tilt_err_deg, yaw_err_deg
+    (:func:`seat_errors`) and insertion_depth_mm (how far the object is in)."""
+    depth, lateral, tilt, yaw = seat_errors(part, T_HO)
+    T_err = inv_pose(part.T_HO_seated) @ T_HO
+    return {
+        "pos_err_mm": 1e3 * float(np.linalg.norm(T_err[:3, 3])),
+        "rot_err_deg": float(np.rad2deg(rotation_error(part, T_HO))),
+        "lateral_err_mm": 1e3 * lateral, "depth_remaining_mm": 1e3 * depth,
+        "tilt_err_deg": float(np.rad2deg(tilt)), "yaw_err_deg": float(np.rad2deg(yaw)),
+        "insertion_depth_mm": 1e3 * (part.insertion_depth - depth),
+    }
 
 
 def is_seated(part: PartPair, T_HO: np.ndarray) -> bool:
