@@ -18,7 +18,7 @@ run: $(STAMP)
 	$(PY) eval.py
 
 demo: $(STAMP)
-	$(PY) -m percept.sim.demo
+	$(PY) -m percept.eval.demo
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -22,7 +22,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from percept.sim.demo import scripted_insertion  # noqa: E402
+from percept.eval.demo import scripted_insertion  # noqa: E402
 from percept.sim.env import Command, EnvConfig, InsertionEnv  # noqa: E402
 from percept.sim.parts import part_names  # noqa: E402
 from percept.sim.scene import CameraSpec, SceneConfig, default_cameras  # noqa: E402

@@ -3,7 +3,7 @@
 A controller is built once per episode from what an integrator knows before the
 episode starts (:class:`TaskKnowledge`: part CAD, control rate, the robot's
 impedance gains) and its own config dataclass. It then sees only
-:class:`~percept.sim.env.Observation` objects::
+:class:`~percept.sim.observation.Observation` objects::
 
     ctrl = make_controller("direct", knowledge, {"v_insert": 0.01})
     ctrl.reset(obs0)
@@ -13,10 +13,17 @@ impedance gains) and its own config dataclass. It then sees only
         obs = env.step(action.command)
     ctrl.trace()                        # optional: {"name": [per-iteration floats]}
 
+What a controller commands is a :class:`~percept.sim.observation.Command`: the pose
+set-point and the gripper, and optionally task-space stiffness / damping and a wrench
+overlay for that control period; nothing else reaches the env's impedance.
+
 Ground truth reaches a controller only if its class sets ``requires_oracle = True``;
 then (and only then) :func:`make_controller` passes ``oracle_info``, a function
-returning the current :class:`~percept.sim.env.Info`. Such controllers must be
-named "oracle..." (DESIGN.md: ground truth only for metrics and oracle baselines).
+returning the current :class:`~percept.sim.observation.Info`. Such controllers must be
+named "oracle..." (docs/conventions.md: ground truth only for metrics and oracle baselines).
+
+This package imports neither mujoco nor trimesh: its types come from
+:mod:`percept.sim.observation` (the part is only a type hint here).
 
 ``ScriptedInsertion`` is the approach / descend / push-down sequence shared by the
 oracle and the direct baseline; they differ only in where they believe the goal is.
@@ -26,16 +33,18 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar, Mapping, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
 from percept.control.motion import step_toward
 from percept.geometry.se3 import pose_error
+from percept.sim.observation import Command, ImpedanceParams, Info, Observation
 from percept.strict import from_dict
-from percept.sim.env import Command, Info, Observation
-from percept.sim.parts import PartPair
-from percept.sim.robot import ImpedanceParams
+from percept.util.registry import Registry
+
+if TYPE_CHECKING:
+    from percept.sim.parts import PartPair
 
 
 def frozen_copy(obj: Any) -> Any:
@@ -116,7 +125,8 @@ class Controller(Protocol):
 
 
 # --- registry ------------------------------------------------------------------
-_REGISTRY: dict[str, type] = {}
+#: Controller classes by name (one registry style across percept: :mod:`percept.util.registry`).
+CONTROLLERS: Registry[type] = Registry("controller")
 
 
 def register_controller(name: str):
@@ -124,28 +134,26 @@ def register_controller(name: str):
     and a constructor ``(knowledge, config)`` (plus ``oracle_info`` when ``requires_oracle``)."""
 
     def deco(cls: type) -> type:
-        if name in _REGISTRY and _REGISTRY[name] is not cls:
-            raise KeyError(f"controller {name!r} is already registered")
         if not dataclasses.is_dataclass(getattr(cls, "Config", None)):
             raise TypeError(f"controller {name!r}: class {cls.__name__} needs a dataclass attribute 'Config'")
         if getattr(cls, "requires_oracle", False) and not name.startswith("oracle"):
             raise ValueError(f"controller {name!r} reads ground truth; its name must start with 'oracle'")
+        CONTROLLERS.add(name, cls)  # a different class under a taken name is a ValueError
         cls.name = name
         cls.requires_oracle = bool(getattr(cls, "requires_oracle", False))
-        _REGISTRY[name] = cls
         return cls
 
     return deco
 
 
 def controller_names() -> list[str]:
-    return sorted(_REGISTRY)
+    """The registered controller names, sorted."""
+    return CONTROLLERS.names()
 
 
 def controller_class(name: str) -> type:
-    if name not in _REGISTRY:
-        raise KeyError(f"unknown controller {name!r}; valid controllers: {', '.join(controller_names())}")
-    return _REGISTRY[name]
+    """The class registered as ``name``; an unknown name is a KeyError listing the valid ones."""
+    return CONTROLLERS.get(name)
 
 
 def make_controller(name: str, knowledge: TaskKnowledge, params: Mapping[str, Any] | None = None,

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
-from percept.sim.env import Command, Observation
+from percept.sim.observation import Command, Observation
 
 
 @dataclass

@@ -1,7 +1,7 @@
 """Oracle: inserts using the true object and receptacle poses (upper bound, harness check).
 
 Every control period it reads ground truth through ``oracle_info`` (the only path by
-which :class:`~percept.sim.env.Info` reaches a controller), computes the end-effector
+which :class:`~percept.sim.observation.Info` reaches a controller), computes the end-effector
 pose that puts the object *as actually held* at the seated pose in the receptacle
 *where it actually is* (so it tracks a moving receptacle and corrects in-hand slips
 and knocks), then runs the shared approach / descend / push / press script. A lateral
@@ -16,7 +16,7 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
 from percept.geometry.se3 import inv_pose
-from percept.sim.env import Command, Info, Observation
+from percept.sim.observation import Command, Info, Observation
 
 
 @dataclass

@@ -1,7 +1,13 @@
 """What crosses the controller boundary: commands in, observations out, ground truth aside.
 
-An :class:`Observation` holds only what a real robot measures; :class:`Info`
-holds ground truth for metrics and for baselines explicitly named "oracle".
+A :class:`Command` is what a controller sends each control period (pose set-point,
+gripper, optional stiffness and wrench overlay); an :class:`Observation` holds only what
+a real robot measures; :class:`Info` holds ground truth for metrics and for baselines
+explicitly named "oracle". :class:`ImpedanceParams` are the robot's configured gains,
+which a controller is told (``TaskKnowledge``) and may override per Command.
+
+This module imports neither mujoco nor trimesh, so :mod:`percept.control` can use it
+without loading the simulator.
 """
 from __future__ import annotations
 
@@ -13,11 +19,146 @@ from percept.geometry.camera import Intrinsics
 
 
 @dataclass
+class ImpedanceParams:
+    """Task-space impedance gains (Insert-One: K_t = 500 N/m, K_R = 100 Nm/rad, D = 2 sqrt(K)).
+
+    K_t: (3,) translational stiffness along world x, y, z, N/m.
+    K_r: rotational stiffness, Nm/rad (isotropic).
+    D_t, D_r: damping (N s/m, Nm s/rad); ``None`` means 2 sqrt(K).
+    overlay_force_amp / _freq: (3,) sinusoidal force overlay (N, Hz) as in the
+      DLR seed's Table 1 (3/3/0 N at 1.5/2/- Hz); overlay_torque_amp/_freq likewise (Nm, Hz).
+    payload_kg: load the controller compensates for while the gripper is closed
+      (a real arm is configured with its tool load), kg; None = the part's nominal mass.
+    grip_force: maximum squeeze of each finger pad, N (the coupled fingers share one servo).
+    """
+
+    K_t: tuple[float, float, float] = (500.0, 500.0, 500.0)
+    K_r: float = 100.0
+    D_t: tuple[float, float, float] | None = None
+    D_r: float | None = None
+    overlay_force_amp: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    overlay_force_freq: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    overlay_torque_amp: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    overlay_torque_freq: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    payload_kg: float | None = None
+    grip_force: float = 30.0
+
+    def damping(self) -> tuple[np.ndarray, float]:
+        """(D_t (3,) N s/m, D_r Nm s/rad): the configured damping, 2 sqrt(K) where None."""
+        K_t = np.asarray(self.K_t, float)
+        if K_t.shape != (3,) or np.any(K_t <= 0) or self.K_r <= 0:
+            raise ValueError(f"impedance stiffness must be positive: K_t={self.K_t}, K_r={self.K_r}")
+        D_t = 2 * np.sqrt(K_t) if self.D_t is None else np.asarray(self.D_t, float)
+        D_r = 2 * np.sqrt(self.K_r) if self.D_r is None else float(self.D_r)
+        return D_t, D_r
+
+    @property
+    def has_overlay(self) -> bool:
+        return bool(np.any(self.overlay_force_amp) or np.any(self.overlay_torque_amp))
+
+
+def _field(value, name: str, shape: tuple, what: str) -> np.ndarray | None:
+    """``value`` as a finite float array of ``shape``, or None; errors name the Command field."""
+    if value is None:
+        return None
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != shape or not np.all(np.isfinite(a)):
+        raise ValueError(f"Command.{name} must be {what}, got {value!r}")
+    return a
+
+
+def _vec3(value, name: str) -> np.ndarray | None:
+    return _field(value, name, (3,), "three finite numbers (world x, y, z)")
+
+
+def _scalar(value, name: str, what: str = "one finite number") -> float | None:
+    a = _field(value, name, (), what)
+    return None if a is None else float(a)
+
+
+@dataclass
 class Command:
-    """Target end-effector pose T_BE (4, 4, world frame) and finger opening (m; 0 = close)."""
+    """What a controller commands for one control period (SI units, world frame B).
+
+    T_BE: (4, 4) end-effector pose set-point. gripper: finger opening (m; 0 = close with
+    full force).
+
+    Optional, each ``None`` = the robot's configured :class:`ImpedanceParams` for this
+    period (today's behaviour); a Command holds for one control period only, so a
+    controller that wants other gains keeps sending them:
+
+    stiffness_t: (3,) translational stiffness along world x, y, z (N/m, > 0).
+    stiffness_r: rotational stiffness (Nm/rad, > 0; isotropic, as the robot's).
+    damping_t: (3,) translational damping (N s/m, >= 0); None = 2 sqrt(K_t) of the
+      stiffness in force (commanded or configured; Insert-One eq. 11).
+    damping_r: rotational damping (Nm s/rad, >= 0); None = 2 sqrt(K_r) likewise.
+    force: (3,) force overlay (N, world frame) applied at the TCP, added to the impedance
+      law ``F = K_t (x_d - x) - D_t xdot + force`` (on top of any configured sinusoidal
+      overlay and the payload compensation). A constant push (Insert-One's press, the
+      DLR path's push against the hole contour) or one sample of an oscillation.
+    torque: (3,) torque overlay (Nm, world frame) about the TCP, added to
+      ``tau = K_r log(R_d R^T) - D_r omega``.
+
+    Shapes and finiteness are checked on construction; errors name the field."""
 
     T_BE: np.ndarray
     gripper: float
+    stiffness_t: np.ndarray | None = None
+    stiffness_r: float | None = None
+    damping_t: np.ndarray | None = None
+    damping_r: float | None = None
+    force: np.ndarray | None = None
+    torque: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        T = np.asarray(self.T_BE, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise ValueError("Command.T_BE must be a finite (4, 4) pose")
+        self.T_BE = T
+        g = _scalar(self.gripper, "gripper", "one finite opening in metres")
+        if g is None:
+            raise ValueError("Command.gripper must be one finite opening in metres, got None")
+        self.gripper = g
+        self.stiffness_t = _vec3(self.stiffness_t, "stiffness_t")
+        self.damping_t = _vec3(self.damping_t, "damping_t")
+        iso = "one finite number (rotational impedance is isotropic)"
+        self.stiffness_r = _scalar(self.stiffness_r, "stiffness_r", iso)
+        self.damping_r = _scalar(self.damping_r, "damping_r", iso)
+        self.force = _vec3(self.force, "force")
+        self.torque = _vec3(self.torque, "torque")
+        for name in ("stiffness_t", "stiffness_r"):
+            v = getattr(self, name)
+            if v is not None and np.any(np.asarray(v) <= 0):
+                raise ValueError(f"Command.{name} must be > 0, got {v}")
+        for name in ("damping_t", "damping_r"):
+            v = getattr(self, name)
+            if v is not None and np.any(np.asarray(v) < 0):
+                raise ValueError(f"Command.{name} must be >= 0, got {v}")
+
+    @property
+    def sets_gains(self) -> bool:
+        """Whether this command overrides any stiffness or damping."""
+        return any(v is not None for v in (self.stiffness_t, self.stiffness_r, self.damping_t, self.damping_r))
+
+    def gains(self, imp: ImpedanceParams) -> tuple[np.ndarray, float, np.ndarray, float]:
+        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) in force for this period:
+        the commanded values, the configured ones where None; a damping left None follows
+        2 sqrt(K) of a commanded stiffness, else the configured damping."""
+        D_t0, D_r0 = imp.damping()
+        K_t = np.asarray(imp.K_t, float) if self.stiffness_t is None else self.stiffness_t
+        K_r = float(imp.K_r) if self.stiffness_r is None else self.stiffness_r
+        if self.damping_t is not None:
+            D_t = self.damping_t
+        else:
+            D_t = D_t0 if self.stiffness_t is None else 2 * np.sqrt(K_t)
+        if self.damping_r is not None:
+            D_r = self.damping_r
+        else:
+            D_r = D_r0 if self.stiffness_r is None else 2 * np.sqrt(K_r)
+        return K_t, K_r, D_t, D_r
 
 
 @dataclass

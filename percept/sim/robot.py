@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from percept.geometry.so3 import mat_to_quat, quat_to_mat
+from percept.sim.observation import ImpedanceParams  # noqa: F401  (defined beside Command; re-exported)
 
 FINGER_PAD_HALF = (0.010, 0.004, 0.012)  # x, y (thickness), z half extents of a pad, m
 FINGER_REACH = 0.055  # max opening of each finger from the centre, m
@@ -35,44 +36,6 @@ HAND_MASS = 0.6  # kg, palm + fingers; compensated by gravcomp
 PAD_SOLIMP = (0.99, 0.995, 0.001, 0.5, 2.0)
 GRIP_SOLREF = (0.002, 1.0)  # finger coupling: as stiff as the part contacts
 GRIP_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)
-
-
-@dataclass
-class ImpedanceParams:
-    """Task-space impedance gains (Insert-One: K_t = 500 N/m, K_R = 100 Nm/rad, D = 2 sqrt(K)).
-
-    K_t: (3,) translational stiffness along world x, y, z, N/m.
-    K_r: rotational stiffness, Nm/rad (isotropic).
-    D_t, D_r: damping (N s/m, Nm s/rad); ``None`` means 2 sqrt(K).
-    overlay_force_amp / _freq: (3,) sinusoidal force overlay (N, Hz) as in the
-      DLR seed's Table 1 (3/3/0 N at 1.5/2/- Hz); overlay_torque_amp/_freq likewise (Nm, Hz).
-    payload_kg: load the controller compensates for while the gripper is closed
-      (a real arm is configured with its tool load), kg; None = the part's nominal mass.
-    grip_force: maximum squeeze of each finger pad, N (the coupled fingers share one servo).
-    """
-
-    K_t: tuple[float, float, float] = (500.0, 500.0, 500.0)
-    K_r: float = 100.0
-    D_t: tuple[float, float, float] | None = None
-    D_r: float | None = None
-    overlay_force_amp: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    overlay_force_freq: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    overlay_torque_amp: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    overlay_torque_freq: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    payload_kg: float | None = None
-    grip_force: float = 30.0
-
-    def damping(self) -> tuple[np.ndarray, float]:
-        K_t = np.asarray(self.K_t, float)
-        if K_t.shape != (3,) or np.any(K_t <= 0) or self.K_r <= 0:
-            raise ValueError(f"impedance stiffness must be positive: K_t={self.K_t}, K_r={self.K_r}")
-        D_t = 2 * np.sqrt(K_t) if self.D_t is None else np.asarray(self.D_t, float)
-        D_r = 2 * np.sqrt(self.K_r) if self.D_r is None else float(self.D_r)
-        return D_t, D_r
-
-    @property
-    def has_overlay(self) -> bool:
-        return bool(np.any(self.overlay_force_amp) or np.any(self.overlay_torque_amp))
 
 
 def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBody:

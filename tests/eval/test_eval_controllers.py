@@ -15,7 +15,7 @@ from percept.sim.parts import make_part, part_names
 
 def test_registry_lists_valid_names():
     assert {"oracle", "direct"} <= set(controller_names())
-    with pytest.raises(KeyError, match="valid controllers: .*direct.*oracle"):
+    with pytest.raises(KeyError, match="valid controller names: .*direct.*oracle"):
         controller_class("oracel")
 
 

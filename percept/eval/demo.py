@@ -4,7 +4,7 @@ Uses ground truth (this is an *oracle* script, a check of the world, not a
 method): object and receptacle poses come from ``env.info()``. Saves a video
 from the fixed front camera and prints success and timings.
 
-    python -m percept.sim.demo --part round_peg_round_hole --out outputs/demo
+    python -m percept.eval.demo --part round_peg_round_hole --out outputs/demo
 """
 from __future__ import annotations
 
@@ -92,7 +92,6 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out", default="outputs/demo")
     ap.add_argument("--no-video", action="store_true")
     args = ap.parse_args(argv)
-    os.environ.setdefault("MUJOCO_GL", "egl")
     cams = default_cameras()
     cams = [c if c.name != "front" else CameraSpec("front", "world", (0.55, -0.35, 0.40), (0.05, -0.05, 0.05),
                                                   fovy=45.0, width=320, height=240) for c in cams]
