@@ -198,29 +198,45 @@ class InsertionEnv:
         return self.observe()
 
     def step(self, cmd: Command) -> Observation:
-        """Track ``cmd`` with the impedance controller for one control period."""
+        """Track ``cmd`` with the impedance controller for one control period.
+
+        The set-point moves on a straight line from the last one to ``cmd.T_BE`` over the
+        period; the gains and the wrench overlay of ``cmd`` (each None = the configured
+        impedance, no overlay) hold for the whole period."""
+        if not isinstance(cmd, Command):
+            raise TypeError(f"step needs a percept.sim.observation.Command, got {type(cmd).__name__}")
         T = np.asarray(cmd.T_BE, float)
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             raise ValueError("Command.T_BE must be a finite (4, 4) pose")
-        self._advance(self._target, T, float(cmd.gripper), self.n_steps)
+        gains = cmd.gains(*self.ee.configured_gains()) if cmd.sets_gains else None
+        self._advance(self._target, T, float(cmd.gripper), self.n_steps, cmd.force, cmd.torque, gains)
         self._target, self._gripper = T, float(cmd.gripper)
         return self.observe()
 
-    def _advance(self, T0: np.ndarray, T1: np.ndarray, gripper: float, n_steps: int) -> None:
+    def _advance(self, T0: np.ndarray, T1: np.ndarray, gripper: float, n_steps: int,
+                 force: np.ndarray | None = None, torque: np.ndarray | None = None,
+                 gains: tuple | None = None) -> None:
+        """``n_steps`` physics steps moving the set-point T0 -> T1, with the gripper at
+        ``gripper``, the commanded wrench overlay ``force`` / ``torque`` (world, N / Nm) and
+        impedance ``gains`` (K_t, K_r, D_t, D_r; None = the configured ones, also at reset)."""
         m, d = self.model, self.data
+        if gains is None:
+            self.ee.restore_gains()
+        else:
+            self.ee.set_gains(*gains)
         chunk = self.cfg.chunk_steps
         self.ee.set_gripper(gripper)
         closed = gripper < self.part.grasp.width
         path = self.ee.target_path(T0, T1)
         overlay = self.cfg.scene.impedance.has_overlay
-        self.ee.set_overlay(d.time, closed)
+        self.ee.set_overlay(d.time, closed, force, torque)
         done = 0
         while done < n_steps:
             k = min(chunk, n_steps - done)
             done += k
             path(done / n_steps)
             if overlay:
-                self.ee.set_overlay(d.time, closed)
+                self.ee.set_overlay(d.time, closed, force, torque)
             if self.cfg.receptacle_motion is not None:
                 T = self._T_BH0.copy()
                 T[:3, 3] += self.cfg.receptacle_motion.offset(d.time)

@@ -143,22 +143,22 @@ class Command:
         """Whether this command overrides any stiffness or damping."""
         return any(v is not None for v in (self.stiffness_t, self.stiffness_r, self.damping_t, self.damping_r))
 
-    def gains(self, imp: ImpedanceParams) -> tuple[np.ndarray, float, np.ndarray, float]:
-        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) in force for this period:
-        the commanded values, the configured ones where None; a damping left None follows
-        2 sqrt(K) of a commanded stiffness, else the configured damping."""
-        D_t0, D_r0 = imp.damping()
-        K_t = np.asarray(imp.K_t, float) if self.stiffness_t is None else self.stiffness_t
-        K_r = float(imp.K_r) if self.stiffness_r is None else self.stiffness_r
+    def gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> tuple[np.ndarray, float, np.ndarray, float]:
+        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) in force for this period,
+        given the robot's configured ones: the commanded values, the configured ones where
+        None; a damping left None follows 2 sqrt(K) of a commanded stiffness, else it is the
+        configured damping."""
+        K_t1 = np.asarray(K_t, float) if self.stiffness_t is None else self.stiffness_t
+        K_r1 = float(K_r) if self.stiffness_r is None else self.stiffness_r
         if self.damping_t is not None:
-            D_t = self.damping_t
+            D_t1 = self.damping_t
         else:
-            D_t = D_t0 if self.stiffness_t is None else 2 * np.sqrt(K_t)
+            D_t1 = np.asarray(D_t, float) if self.stiffness_t is None else 2 * np.sqrt(K_t1)
         if self.damping_r is not None:
-            D_r = self.damping_r
+            D_r1 = self.damping_r
         else:
-            D_r = D_r0 if self.stiffness_r is None else 2 * np.sqrt(K_r)
-        return K_t, K_r, D_t, D_r
+            D_r1 = float(D_r) if self.stiffness_r is None else 2 * np.sqrt(K_r1)
+        return K_t1, K_r1, D_t1, D_r1
 
 
 @dataclass

@@ -12,6 +12,10 @@ implicitly by ``implicitfast`` and gravity is compensated by ``gravcomp``.
 For these Cartesian joints, joint space *is* task space, so
 ``F = K (x_d - x) - D xdot`` and ``tau = K_R log(R_d R^T) - D_R omega`` hold
 exactly (rotational stiffness is isotropic: MuJoCo ball springs are scalar).
+The configured gains (:class:`ImpedanceParams`) hold unless a
+:class:`~percept.sim.observation.Command` sets others for its control period
+(:meth:`FloatingEndEffector.set_gains`); a commanded wrench overlay is an external force
+and torque on the end-effector at the TCP (``xfrc_applied``), so it adds to the law.
 
 :class:`FloatingEndEffector` is the only object the env talks to; a robot arm
 (e.g. Franka Panda with an operational-space controller) can replace it by
@@ -101,8 +105,42 @@ class EndEffector(Protocol):
     impedance controller can implement the same methods and replace the floating body."""
 
     def target_path(self, T0: np.ndarray, T1: np.ndarray) -> Callable[[float], None]: ...
+    def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None:
+        """Task-space stiffness K_t (3,) N/m along world x, y, z and K_r Nm/rad, damping
+        D_t (3,) N s/m and D_r Nm s/rad, from now on (a commanded impedance). For these
+        Cartesian joints they are the joints' spring and damping, so the law
+        ``F = K (x_d - x) - D xdot`` holds with the new gains at the next physics step."""
+        m = self.model
+        m.jnt_stiffness[self.jid_t] = np.asarray(K_t, float)
+        m.jnt_stiffness[self.jid_r] = float(K_r)
+        m.dof_damping[self.dof_t] = np.asarray(D_t, float)
+        m.dof_damping[self.dof_r] = float(D_r)
+        self._gains_changed = True
+
+    def restore_gains(self) -> None:
+        """Back to the configured impedance (exactly the compiled values)."""
+        if self._gains_changed:
+            m = self.model
+            K_t, K_r, D_t, D_r = self._configured
+            m.jnt_stiffness[self.jid_t] = K_t
+            m.jnt_stiffness[self.jid_r] = K_r
+            m.dof_damping[self.dof_t] = D_t
+            m.dof_damping[self.dof_r] = D_r
+            self._gains_changed = False
+
+    def gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+        """(K_t (3,), K_r, D_t (3,), D_r (3,)) now in force (N/m, Nm/rad, N s/m, Nm s/rad)."""
+        return self._read_gains()
+
+    def configured_gains(self) -> tuple[np.ndarray, float, np.ndarray, float]:
+        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) as configured (compiled)."""
+        K_t, K_r, D_t, D_r = self._configured
+        return K_t.copy(), K_r, D_t.copy(), float(D_r[0])
+
     def set_gripper(self, width: float) -> None: ...
-    def set_overlay(self, t: float, gripper_closed: bool) -> None: ...
+    def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None: ...
+    def set_overlay(self, t: float, gripper_closed: bool, force: np.ndarray | None = None,
+                    torque: np.ndarray | None = None) -> None: ...
     def place(self, T_BE: np.ndarray, width: float) -> None: ...
     def pose(self) -> np.ndarray: ...
     def gripper_width(self) -> float: ...
@@ -130,6 +168,19 @@ class FloatingEndEffector:
         self.force_adr, self.torque_adr = fs.adr[0], ts.adr[0]
         hand = m.body("hand").id
         self.hand_mass = float(m.body_subtreemass[hand])
+        jids = [m.joint(f"ee_{a}").id for a in "xyz"]
+        self.jid_t, self.jid_r = np.array(jids), m.joint("ee_rot").id
+        self.dof_t = np.array([m.jnt_dofadr[j] for j in jids])
+        r = m.jnt_dofadr[self.jid_r]
+        self.dof_r = np.arange(r, r + 3)
+        # The compiled (configured) gains, restored bit for bit when a Command sets none.
+        self._configured = self._read_gains()
+        self._gains_changed = False
+
+    def _read_gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+        m = self.model
+        return (m.jnt_stiffness[self.jid_t].copy(), float(m.jnt_stiffness[self.jid_r]),
+                m.dof_damping[self.dof_t].copy(), m.dof_damping[self.dof_r].copy())
 
     # --- commands ----------------------------------------------------------
     def set_pose_target(self, T_BE: np.ndarray) -> None:
@@ -158,18 +209,57 @@ class FloatingEndEffector:
 
         return apply
 
+    def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None:
+        """Task-space stiffness K_t (3,) N/m along world x, y, z and K_r Nm/rad, damping
+        D_t (3,) N s/m and D_r Nm s/rad, from now on (a commanded impedance). For these
+        Cartesian joints they are the joints' spring and damping, so the law
+        ``F = K (x_d - x) - D xdot`` holds with the new gains at the next physics step."""
+        m = self.model
+        m.jnt_stiffness[self.jid_t] = np.asarray(K_t, float)
+        m.jnt_stiffness[self.jid_r] = float(K_r)
+        m.dof_damping[self.dof_t] = np.asarray(D_t, float)
+        m.dof_damping[self.dof_r] = float(D_r)
+        self._gains_changed = True
+
+    def restore_gains(self) -> None:
+        """Back to the configured impedance (exactly the compiled values)."""
+        if self._gains_changed:
+            m = self.model
+            K_t, K_r, D_t, D_r = self._configured
+            m.jnt_stiffness[self.jid_t] = K_t
+            m.jnt_stiffness[self.jid_r] = K_r
+            m.dof_damping[self.dof_t] = D_t
+            m.dof_damping[self.dof_r] = D_r
+            self._gains_changed = False
+
+    def gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+        """(K_t (3,), K_r, D_t (3,), D_r (3,)) now in force (N/m, Nm/rad, N s/m, Nm s/rad)."""
+        return self._read_gains()
+
+    def configured_gains(self) -> tuple[np.ndarray, float, np.ndarray, float]:
+        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) as configured (compiled)."""
+        K_t, K_r, D_t, D_r = self._configured
+        return K_t.copy(), K_r, D_t.copy(), float(D_r[0])
+
     def set_gripper(self, width: float) -> None:
         """Command finger opening ``width`` (m, 0 = close with full force)."""
         w = float(np.clip(width, 0.0, 2 * FINGER_REACH))
         self.data.ctrl[self.grip_act] = w
 
-    def set_overlay(self, t: float, gripper_closed: bool) -> None:
-        """Sinusoidal wrench overlay plus payload compensation at time ``t`` (s)."""
+    def set_overlay(self, t: float, gripper_closed: bool, force: np.ndarray | None = None,
+                    torque: np.ndarray | None = None) -> None:
+        """External wrench on the end-effector at time ``t`` (s), world frame, at the TCP:
+        the configured sinusoidal overlay, the payload compensation while closed, plus a
+        commanded ``force`` (3,) N and ``torque`` (3,) Nm (``None``: none)."""
         imp = self.imp
         f = np.asarray(imp.overlay_force_amp) * np.sin(2 * np.pi * np.asarray(imp.overlay_force_freq) * t)
         tau = np.asarray(imp.overlay_torque_amp) * np.sin(2 * np.pi * np.asarray(imp.overlay_torque_freq) * t)
         if gripper_closed and self.payload_kg > 0:
             f = f + np.array([0, 0, self.payload_kg * 9.81])
+        if force is not None:
+            f = f + np.asarray(force, float)
+        if torque is not None:
+            tau = tau + np.asarray(torque, float)
         self.data.xfrc_applied[self.body_id, :3] = f
         self.data.xfrc_applied[self.body_id, 3:] = tau
 
