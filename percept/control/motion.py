@@ -2,7 +2,8 @@
 
 Controllers command a target pose per control period; stepping a target toward a
 goal with translational and rotational speed limits keeps the impedance
-controller's spring forces moderate (the DESIGN's ~10 mm/s approach speed).
+controller's spring forces moderate (K_t times the tracking lag; e.g. ~10 mm/s when
+approaching contact).
 """
 from __future__ import annotations
 
@@ -16,8 +17,10 @@ def step_toward(T_from: np.ndarray, T_goal: np.ndarray, dt: float, v_max: float,
 
     >>> import numpy as np
     >>> T1 = np.eye(4); T1[0, 3] = 0.1
-    >>> float(step_toward(np.eye(4), T1, 0.05, 0.2, 1.0)[0, 3])
+    >>> round(float(step_toward(np.eye(4), T1, 0.05, 0.2, 1.0)[0, 3]), 12)  # 0.2 m/s for 0.05 s
     0.01
+    >>> bool(np.allclose(step_toward(np.eye(4), T1, 1.0, 0.2, 1.0), T1))  # close enough: the goal itself
+    True
     """
     dist, ang = pose_error(T_from, T_goal)
     frac = 1.0
