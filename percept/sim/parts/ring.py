@@ -24,6 +24,12 @@ below B's face and three flat stop pads on the widest lands carry A's collar (wh
 collides as three boxes over them). A is a chamfered cylinder plus one chamfered
 convex key per protrusion.
 
+Holder: in the seed B is held by a gripping device on a second arm. Here B stands in a
+fixture: a base plate under it and two jaws clamping its outer wall from +-x, their tops
+``HOLDER_DROP`` below B's face so A's collar (as wide as B) never reaches them when it
+lands on the face; the jaws collide (a part swung wide hits them), the plate does not (B's
+base covers it). It belongs to the receptacle body and is labelled "receptacle".
+
 Visual: B's top layer (0.5 mm) is its own mesh labelled "receptacle_feature": the
 annular face without the grooves, which the seed's U-Net segments; the rest of B
 is "receptacle". ``params`` holds ``groove_angles`` (rad), ``groove_widths`` (m),
@@ -46,6 +52,7 @@ RING_RGBA = (0.72, 0.7, 0.66, 1.0)
 FACE_RGBA = (0.8, 0.78, 0.72, 1.0)
 A_RGBA = (0.62, 0.64, 0.68, 1.0)
 KEY_RGBA = (0.55, 0.57, 0.62, 1.0)
+HOLDER_RGBA = (0.16, 0.17, 0.19, 1.0)  # black anodised fixture, so the bright ring stands out as on the real cell
 FLOOR_GAP = 1.0e-3  # B's floor lies this far below A's tip when seated
 FEATURE_LAYER = 0.5e-3  # thickness of B's top layer mesh labelled receptacle_feature
 
@@ -122,6 +129,29 @@ def _keyed_outline(r_a: float, keys: list[np.ndarray]) -> np.ndarray:
     return np.asarray(sg.polygon.orient(shape, 1.0).exterior.coords)[:-1]
 
 
+HOLDER_DROP = 2.0e-3  # jaw tops this far below B's face
+JAW_T, JAW_W, PLATE_T = 10.0e-3, 30.0e-3, 6.0e-3  # jaw thickness (radial) and width, plate thickness
+
+
+def _holder(outer_radius: float, z_bottom: float) -> tuple[list[trimesh.Trimesh], list[Primitive], tuple[float, float]]:
+    """B's fixture below ``z_bottom`` (B's base) and around its outer wall: visual meshes,
+    the jaws' collision boxes and the fixture's (x, y) half extents (its footprint)."""
+    jaw_h = -HOLDER_DROP - z_bottom + PLATE_T
+    x_c = outer_radius + JAW_T / 2
+    z_c = -HOLDER_DROP - jaw_h / 2
+    plate_half = (outer_radius + JAW_T, outer_radius + 4.0e-3)
+    plate = trimesh.creation.box(extents=(2 * plate_half[0], 2 * plate_half[1], PLATE_T))
+    plate.apply_translation([0, 0, z_bottom - PLATE_T / 2])
+    meshes, boxes = [plate], []
+    for sx in (-1.0, 1.0):
+        # A jaw's inner face is a V, approximated by a flat face touching B's outer wall.
+        jaw = trimesh.creation.box(extents=(JAW_T, JAW_W, jaw_h))
+        jaw.apply_translation([sx * x_c, 0, z_c])
+        meshes.append(jaw)
+        boxes.append(Primitive("box", size=(JAW_T / 2, JAW_W / 2, jaw_h / 2), pos=(sx * x_c, 0.0, z_c)))
+    return meshes, boxes, plate_half
+
+
 STOP_RELIEF = 0.1e-3  # bore staves end this far below B's face, so A's collar lands on the pads only
 
 
@@ -178,12 +208,15 @@ def ring_connector(
     wall = extrude(annulus, pocket - FEATURE_LAYER, z0=-pocket)
     base = trimesh.creation.cylinder(radius=outer_radius, height=floor, sections=96)
     base.apply_translation([0, 0, -pocket - floor / 2])
+    holder_meshes, jaws, holder_half = _holder(outer_radius, -pocket - floor)
     receptacle = PartBody(
         [VisualMesh("ring", union_meshes([wall, base]), RING_RGBA, "receptacle"),
-         VisualMesh("ring_face", face, FACE_RGBA, "receptacle_feature")],
+         VisualMesh("ring_face", face, FACE_RGBA, "receptacle_feature"),
+         VisualMesh("holder", trimesh.util.concatenate(holder_meshes), HOLDER_RGBA, "receptacle")],
         [*outline_wall_staves(outline, pocket - STOP_RELIEF, 3.0e-3, z_top=-STOP_RELIEF),
          *_stop_pads(inner_radius, outer_radius, angles),
-         Primitive("box", size=(outer_radius, outer_radius, floor / 2), pos=(0, 0, -pocket - floor / 2))],
+         Primitive("box", size=(outer_radius, outer_radius, floor / 2), pos=(0, 0, -pocket - floor / 2)),
+         *jaws],
     )
 
     # --- A: object ------------------------------------------------------------
@@ -227,7 +260,7 @@ def ring_connector(
                                       for i, a in enumerate(angles)}),
         keypoints_O={"tip_centre": np.zeros(3), "collar_centre": np.array([0.0, 0.0, z_collar]),
                      "top_centre": np.array([0.0, 0.0, z_shank + shank_h])},
-        footprint=(outer_radius, outer_radius),
+        footprint=holder_half,
         mating=Mating(peg=[_keyed_outline(r_a, keys_2d)], hole=[outline]),
         params={"groove_angles": angles, "groove_angles_deg": np.array(GROOVE_ANGLES_DEG),
                 "groove_widths": widths, "groove_depth": groove_depth,
