@@ -14,9 +14,13 @@ offset (worst direction) and yaw the clearance allows.
 >>> m = Mating(peg=[sq * 0.010], hole=[sq * 0.0101])
 >>> round(overlap_depth(m, 0.0, 0.0, 0.0) * 1e3, 3), round(overlap_depth(m, 0.0003, 0.0, 0.0) * 1e3, 3)
 (0.0, 0.2)
+
+A 20 mm square in a 20.2 mm one moves 0.1 mm sideways; turned by yaw its half-width
+grows to 10 mm * (cos + sin), which reaches 10.1 mm at asin(1.01 / sqrt 2) - 45 deg = 0.576 deg:
+
 >>> lat, yaw = rigid_limits(m, symmetry=4)
 >>> round(lat * 1e3, 3), round(float(np.rad2deg(yaw)), 2)
-(0.1, 0.29)
+(0.1, 0.58)
 """
 from __future__ import annotations
 
