@@ -29,6 +29,7 @@ def test_same_config_and_seed_give_identical_bytes(tmp_path, tiny_pairs):
     assert load_meta(other.out)["shards"][0]["sha256"] != load_meta(tiny_pairs)["shards"][0]["sha256"]
 
 
+@pytest.mark.slow  # a process pool (jobs=2) against jobs=1: `pytest -m slow` / `make test-all`
 def test_local_processes_and_fan_out_give_the_same_shards(tmp_path, tiny_obb):
     ref = _files(tiny_obb)
     two = tiny_config("obb_keypoints", tmp_path / "jobs2")

@@ -41,6 +41,7 @@ def test_two_episode_suite_end_to_end(tmp_path, capsys):
     assert any(r.get("video") for r in recs)
 
 
+@pytest.mark.slow  # a process pool (jobs=2) against jobs=1: `pytest -m slow` / `make test-all`
 def test_results_do_not_depend_on_jobs_and_rerun_skips(tmp_path):
     suite = Catalog().suite({"name": "t", "episodes": 2, "cells": [
         {"task": "default", "controller": ["oracle", "direct"], "perturb": "calib_noise_small"}]})
