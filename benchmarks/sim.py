@@ -13,19 +13,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import percept  # noqa: F401  (first: sets MUJOCO_GL before mujoco loads)
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from percept.sim.demo import scripted_insertion  # noqa: E402
-from percept.sim.env import Command, EnvConfig, InsertionEnv  # noqa: E402
-from percept.sim.parts import part_names  # noqa: E402
-from percept.sim.scene import CameraSpec, SceneConfig, default_cameras  # noqa: E402
+from percept.sim.demo import scripted_insertion
+from percept.sim.env import Command, EnvConfig, InsertionEnv
+from percept.sim.parts import part_names
+from percept.sim.scene import CameraSpec, SceneConfig, default_cameras
 
 
 def physics(part: str, sim_s: float, press_N: float = 30.0) -> dict:

@@ -1,4 +1,3 @@
-"""Shared test setup: offscreen rendering through EGL before mujoco is imported."""
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
+"""Shared test setup. Importing percept chooses offscreen EGL rendering (MUJOCO_GL, set in
+percept/__init__.py only) before any test module imports mujoco."""
+import percept  # noqa: F401

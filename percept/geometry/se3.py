@@ -1,6 +1,6 @@
 """Rigid transforms: 4x4 poses, SE(3) exp/log, Insert-One's pose distance (eq. 1).
 
-Conventions (see DESIGN.md): a pose ``T_ab`` is a (4, 4) float64 homogeneous matrix giving
+Conventions (see docs/conventions.md): a pose ``T_ab`` is a (4, 4) float64 homogeneous matrix giving
 frame b expressed in frame a, so ``p_a = T_ab @ [p_b, 1]``; translations are in metres,
 rotations in radians; quaternions are (w, x, y, z). Twists are ``xi = [v, w]`` (6,):
 translational part v (m) first, rotation vector w (rad) second.

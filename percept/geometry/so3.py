@@ -1,6 +1,6 @@
 """Rotations: SO(3) exp/log, quaternions, Euler angles, Insert-One's Phi scaling.
 
-Conventions (see DESIGN.md):
+Conventions (see docs/conventions.md):
 
 * Rotation matrices are (3, 3) float64 arrays acting on column vectors, ``p_a = R_ab @ p_b``.
 * Rotation vectors ``w`` (3,) are axis * angle, in radians, with angle in [0, pi].

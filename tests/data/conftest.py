@@ -4,8 +4,6 @@ Other test folders can make their own with ``percept.data.testing.tiny_dataset(k
 """
 import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 import pytest  # noqa: E402
 
 from percept.data.testing import tiny_dataset  # noqa: E402

@@ -107,7 +107,7 @@ def test_depth_to_points_world_frame():
 
 
 def test_mujoco_camera_convention():
-    """Matches the MuJoCo deprojection recorded in DESIGN.md (camera looks down -Z, Y up)."""
+    """Matches the MuJoCo deprojection stated in docs/conventions.md (camera looks down -Z, Y up)."""
     Ks = Intrinsics.from_fovy(45.0, 40, 30)
     rng = np.random.default_rng(2)
     depth = rng.uniform(0.3, 1.2, size=(30, 40))

@@ -8,8 +8,6 @@ import mujoco
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 from percept.geometry.camera import depth_to_points, project_points_world  # noqa: E402
 from percept.geometry.so3 import rot_y
 from percept.geometry.se3 import make_pose, inv_pose, pose_error  # noqa: E402

@@ -1,6 +1,6 @@
 """Geometry helpers for parts: convex collision staves and trimesh visual meshes.
 
-Collision rules (measured with mujoco 4.0.1, see DESIGN.md): a hole is a ring of
+Collision rules (measured with mujoco 4.0.1; docs/conventions.md): a hole is a ring of
 convex box *staves* whose inner faces are tangent to the hole outline, an entry
 chamfer is a ring of tilted boxes, and pegs are cylinders/boxes/convex meshes.
 All lengths in metres; frames as in :mod:`percept.sim.parts.base` (H origin at
