@@ -46,6 +46,13 @@ class Registry(Generic[T]):
         except KeyError:
             raise KeyError(f"unknown {self.what} {name!r}; valid {self.what} names: {', '.join(self.names())}") from None
 
+    def remove(self, name: str) -> T:
+        """Take ``name`` out and return what was registered (tests that register temporary
+        entries clean up with this); an unknown name raises like :meth:`get`."""
+        obj = self.get(name)
+        del self._items[name]
+        return obj
+
     def names(self) -> list[str]:
         return sorted(self._items)
 

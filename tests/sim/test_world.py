@@ -167,7 +167,7 @@ def test_scene_exports_loadable_xml():
 
 
 def test_bad_input_errors_name_the_culprit():
-    with pytest.raises(KeyError, match="valid parts"):
+    with pytest.raises(KeyError, match="valid part names"):
         make_part("round_peg_round_holee")
     with pytest.raises(PartError, match="peg_diametr"):
         make_part("round_peg_round_hole", peg_diametr=0.01)

@@ -44,7 +44,8 @@ How to add a part
    "hole_axis", "corner0".."corner3" and "kp0".."kp3"; add "tip_centre" to
    ``keypoints_O``. Set ``clearance``, ``symmetry`` (n-fold, 0 = round) and the
    success tolerances.
-7. Register it in :data:`PART_BUILDERS` (or call :func:`register_part`). The tests
+7. Register it in :data:`PARTS` (``PARTS.add(name, builder)`` below, or
+   :func:`register_part` from outside the package). The tests
    in ``tests/sim/test_parts.py`` then build, step and press every registered part:
    it must seat from the aligned pose with < 0.1 mm penetration and must not seat
    from a lateral offset beyond its chamfer.
@@ -56,8 +57,12 @@ from typing import Callable
 
 from percept.sim.parts.base import CLASS_IDS, Grasp, Mating, PartBody, PartError, PartPair, Primitive, VisualMesh
 from percept.sim.parts import connectors, dlr, dsub, gear, ring, user
+from percept.util.registry import Registry
 
-PART_BUILDERS: dict[str, Callable[..., PartPair]] = {
+#: Part name -> builder (a function of keyword dimensions returning a PartPair). An unknown
+#: name raises ``KeyError`` listing the valid ones (the one registry style of percept.util).
+PARTS: Registry[Callable[..., PartPair]] = Registry("part")
+for _name, _builder in {
     "round_peg_round_hole": dlr.round_peg_round_hole,
     "square_peg_square_hole": dlr.square_peg_square_hole,
     "round_peg_square_hole": dlr.round_peg_square_hole,
@@ -69,25 +74,24 @@ PART_BUILDERS: dict[str, Callable[..., PartPair]] = {
     "nema_1_15": connectors.nema_1_15,
     "spur_gear_shaft": gear.spur_gear_shaft,
     "user_mesh": user.user_mesh,
-}
+}.items():
+    PARTS.add(_name, _builder)
 
 
 def register_part(name: str, builder: Callable[..., PartPair]) -> None:
-    """Add a part builder (a function of keyword dimensions returning a PartPair)."""
-    if name in PART_BUILDERS:
-        raise KeyError(f"part {name!r} is already registered")
-    PART_BUILDERS[name] = builder
+    """Add a part builder under ``name``. Registering the same builder again is allowed (a
+    re-imported plug-in); a different builder under a taken name raises ``ValueError``."""
+    PARTS.add(name, builder)
 
 
 def part_names() -> list[str]:
-    return sorted(PART_BUILDERS)
+    """Registered part names, sorted."""
+    return PARTS.names()
 
 
 def make_part(name: str, **dims) -> PartPair:
     """Build part pair ``name`` with optional dimension overrides (metres, kg)."""
-    if name not in PART_BUILDERS:
-        raise KeyError(f"unknown part {name!r}; valid parts: {', '.join(part_names())}")
-    builder = PART_BUILDERS[name]
+    builder = PARTS.get(name)
     valid = inspect.signature(builder).parameters
     for key in dims:
         if key not in valid:
@@ -96,4 +100,4 @@ def make_part(name: str, **dims) -> PartPair:
 
 
 __all__ = ["CLASS_IDS", "Grasp", "Mating", "PartBody", "PartError", "PartPair", "Primitive", "VisualMesh",
-           "PART_BUILDERS", "make_part", "part_names", "register_part"]
+           "PARTS", "make_part", "part_names", "register_part"]
