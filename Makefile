@@ -1,10 +1,11 @@
-# Two commands: `make run` (the main job) and `make test` (the tests).
+# Two commands: `make run` (the main job) and `make test` (the tests: fast ones and the
+# doctests of percept/, slow ones excluded); `make test-all` adds the tests marked slow.
 # Each creates or refreshes the virtual environment in .venv when pyproject.toml changes.
+# MUJOCO_GL is chosen by `import percept` (percept/__init__.py), not here.
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-export MUJOCO_GL ?= egl
 
 .PHONY: run test test-all bench demo clean-venv
 
@@ -23,6 +24,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# -m "" lifts pyproject's default `-m 'not slow'`: everything, slow tests included.
 test-all: $(STAMP)
 	$(PY) -m pytest -q -m ""
 
