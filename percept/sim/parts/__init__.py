@@ -76,6 +76,7 @@ for _name, _builder in {
     "user_mesh": user.user_mesh,
 }.items():
     PARTS.add(_name, _builder)
+del _name, _builder
 
 
 def register_part(name: str, builder: Callable[..., PartPair]) -> None:
