@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import os
 import re
+import subprocess
+import sys
 import tomllib
 from pathlib import Path
 
@@ -72,3 +75,15 @@ def test_mujoco_gl_is_chosen_in_one_place():
     others = [x for x in places if x not in home]
     assert len(home) == 1, "percept/__init__.py must set MUJOCO_GL (once)"
     assert not others, f"MUJOCO_GL set outside percept/__init__.py: {', '.join(others)}"
+
+
+def test_importing_percept_first_gives_mujoco_egl(tmp_path):
+    """In a fresh interpreter with MUJOCO_GL unset, ``import percept`` before mujoco is all it
+    takes for mujoco to pick its EGL context (it reads the variable once, when imported)."""
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")])
+    code = "import percept, mujoco, os; print(os.environ['MUJOCO_GL'], mujoco.GLContext.__module__)"
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["egl", "mujoco.egl"]
