@@ -8,8 +8,6 @@ import mujoco
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 from percept.geometry.camera import depth_to_points, project_points_world  # noqa: E402
 from percept.geometry.so3 import rot_y
 from percept.geometry.se3 import make_pose, inv_pose, pose_error  # noqa: E402
@@ -169,7 +167,7 @@ def test_scene_exports_loadable_xml():
 
 
 def test_bad_input_errors_name_the_culprit():
-    with pytest.raises(KeyError, match="valid parts"):
+    with pytest.raises(KeyError, match="valid part names"):
         make_part("round_peg_round_holee")
     with pytest.raises(PartError, match="peg_diametr"):
         make_part("round_peg_round_hole", peg_diametr=0.01)
