@@ -21,6 +21,10 @@ from percept.sim.success import FIT_TOL, RATED_PENETRATION, is_seated, penetrati
 from percept.sim.testing import press_down
 
 PARTS = part_names()
+# One part of each family runs in the default suite; the whole library runs with -m slow
+# (make test-all, and CI runs both).
+CORE = {"square_peg_square_hole", "dsub_a3", "nema_1_15", "ring_connector", "spur_gear_shaft"}
+EVERY_PART = [n if n in CORE else pytest.param(n, marks=pytest.mark.slow) for n in PARTS]
 FAR = 0.1  # m: set-point this far below the seated pose; the guard (max_force) sets the force
 
 
@@ -33,7 +37,7 @@ def parts():
     return {name: make_part(name) for name in PARTS}
 
 
-@pytest.mark.parametrize("name", PARTS)
+@pytest.mark.parametrize("name", EVERY_PART)
 def test_contacts_rigid_at_40N(name, parts):
     r = press_down(name, overtravel=FAR, max_force=40.0, hold_steps=20)
     assert r.seated and r.warnings == 0, str(r)
@@ -43,7 +47,7 @@ def test_contacts_rigid_at_40N(name, parts):
 
 @pytest.mark.parametrize("axis", ["+x", "+y", pytest.param("-x", marks=pytest.mark.slow),
                                   pytest.param("-y", marks=pytest.mark.slow)])
-@pytest.mark.parametrize("name", PARTS)
+@pytest.mark.parametrize("name", EVERY_PART)
 def test_offset_past_chamfer_blocked_at_30N(name, axis, parts):
     part = parts[name]
     d = part.params.get("chamfer", 0.0) + part.clearance + 0.2e-3
@@ -183,7 +187,7 @@ def in_hand_displacement(name: str, force: float, axis: int, hold_s: float = 0.5
         env.close()
 
 
-@pytest.mark.parametrize("name", PARTS)
+@pytest.mark.parametrize("name", EVERY_PART)
 def test_grasp_holds_along_every_axis(name):
     for axis in range(3):
         d = [abs(in_hand_displacement(name, f, axis)) for f in (2.0, 5.0)]
