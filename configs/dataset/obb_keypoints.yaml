@@ -3,18 +3,20 @@
 kind: obb_keypoints
 name: obb_keypoints
 parts: [dsub_a1, dsub_a2, dsub_a3]
-camera:              # eye-in-hand, frame E (m); D435-like 58 deg vertical FOV, 4:3
-  pos: [0.0, 0.05, 0.0]
-  lookat: [0.0, 0.0, -0.13]
-  up: [1.0, 0.0, 0.0]
-  fovy: 58.0
-  width: 160
-  height: 120
-appearance:
-  backgrounds: 24
+camera:
+  preset: d435_wrist   # RealSense-D435-like, 87 x 58 deg at 640 x 480 (percept/sim/cameras.py)
+  scale: 0.25          # -> 160 x 120
+  width: null          # null: scale x native width; set both to render another size
+  height: null
+appearance:            # percept/sim/randomize.py, the same as evaluation episodes
+  table_texture: true  # a background material from the bank on the table
+  colors: true
   lighting: true
   color_jitter: 0.1
   distractor_colors: true
+backgrounds: 24        # table materials in the bank (drawn once from the seed)
+depth_noise: null      # null: the camera preset's depth model
+shadowsize: 1024       # key-light shadow map (0 = no shadows)
 held_object: true    # the male plug in the gripper
 depth: true
 distractors: [0, 8]

@@ -4,17 +4,19 @@ kind: pose_pairs
 name: pose_pairs
 parts: [dsub_a1, dsub_a2, dsub_a3]
 camera:
-  pos: [0.0, 0.05, 0.0]
-  lookat: [0.0, 0.0, -0.13]
-  up: [1.0, 0.0, 0.0]
-  fovy: 58.0
-  width: 128
-  height: 128
-appearance:
-  backgrounds: 24
+  preset: d435_wrist
+  scale: 0.2           # -> 128 x 96
+  width: null          # null: scale x native width; set both to render another size
+  height: null
+appearance:            # percept/sim/randomize.py, the same as evaluation episodes
+  table_texture: true  # a background material from the bank on the table
+  colors: true
   lighting: true
   color_jitter: 0.1
   distractor_colors: true
+backgrounds: 24        # table materials in the bank (drawn once from the seed)
+depth_noise: null      # null: the camera preset's depth model
+shadowsize: 1024       # key-light shadow map (0 = no shadows)
 held_object: true
 depth: false
 distractors: [2, 8]        # count when an image is in the distractor group

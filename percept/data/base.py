@@ -12,8 +12,12 @@ import mujoco
 import numpy as np
 
 from percept.data.labels import DEPTH_SCALE, part_keypoints
-from percept.data.world import CAMERA_NAME, AppearanceCfg, CameraCfg, PartWorld
+from percept.data.world import PartWorld
+from percept.sim.cameras import DepthNoise
 from percept.sim.parts import CLASS_IDS
+from percept.sim.randomize import Appearance
+from percept.sim.scene import CameraSpec
+from percept.strict import to_plain
 
 POSE = ("float64", (4, 4))
 
@@ -23,8 +27,16 @@ class KindConfig:
     """Fields every dataset kind has.
 
     name: a label (the default output folder is ``datasets/<name>``); not part of the
-      content, so renaming does not change the data. parts: part-library names; sample i shows ``parts[i % len(parts)]`` (its class id is
-      that index). camera: the eye-in-hand camera. appearance: per-sample randomization.
+      content, so renaming does not change the data. parts: part-library names; sample i
+      shows ``parts[i % len(parts)]`` (its class id is that index).
+    camera: the eye-in-hand camera, normally a preset: ``{"preset": "d435_wrist", "scale": 0.25}``
+      (:mod:`percept.sim.cameras`; the same cameras evaluation scenes use).
+    appearance: per-sample randomisation (:class:`percept.sim.randomize.Appearance`).
+    backgrounds: table materials in the scene's bank (drawn once from the dataset seed).
+    depth_noise: the depth-sensor model applied to the stored depth (labels use the exact
+      rendered depth); None: the camera preset's model (D435-like: no return below 12 cm,
+      2 % dropout, 1 mm sigma).
+    shadowsize: shadow-map size of the key light (0 = no shadows).
     held_object: the insertion object sits in the gripper (it may enter the view);
       otherwise it is parked out of sight. depth: store the depth image.
     distractors: (min, max) number of distractor objects on the table, inclusive.
@@ -34,8 +46,11 @@ class KindConfig:
 
     name: str = ""
     parts: list[str] = field(default_factory=lambda: ["square_peg_square_hole"])
-    camera: CameraCfg = field(default_factory=CameraCfg)
-    appearance: AppearanceCfg = field(default_factory=AppearanceCfg)
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.2))
+    appearance: Appearance = field(default_factory=lambda: Appearance(color_jitter=0.1))
+    backgrounds: int = 24
+    depth_noise: DepthNoise | None = None
+    shadowsize: int = 1024
     held_object: bool = True
     depth: bool = True
     distractors: tuple[int, int] = (0, 8)
@@ -63,9 +78,16 @@ class PartsGenerator:
     def __init__(self, cfg: KindConfig, seed: int):
         self.cfg = cfg
         self.worlds = [PartWorld(p, cfg.camera, cfg.appearance, bank_seed=seed, held_object=cfg.held_object,
-                                 table_half=tuple(cfg.table_half)) for p in cfg.parts]
+                                 table_half=tuple(cfg.table_half), backgrounds=cfg.backgrounds,
+                                 shadowsize=cfg.shadowsize) for p in cfg.parts]
         self.K = self.worlds[0].K
         self.H, self.W = cfg.camera.height, cfg.camera.width
+        self.depth_noise = cfg.depth_noise if cfg.depth_noise is not None else cfg.camera.depth_noise()
+
+    def sensed_depth(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """What the depth sensor returns for the exact rendered ``depth`` (m): the noise model
+        applied (a fixed number of draws from ``rng``)."""
+        return self.depth_noise.apply(depth, rng)
 
     # --- per-sample helpers ----------------------------------------------------
     def world_for(self, index: int) -> tuple[int, PartWorld]:
@@ -94,15 +116,17 @@ class PartsGenerator:
                 "keypoints_H": {k: np.asarray(v, float).tolist() for k, v in w.part.keypoints_H.items()},
                 "corners_H": corners.tolist(), "kp_H": kps.tolist(), "kp_derived": derived,
                 "footprint": list(w.part.footprint), "rest_z": w.scene.rest_z,
-                "params": _plain(w.part.params),
+                "params": to_plain(w.part.params),
                 "T_EC": w.T_EC.tolist(),
                 "scene_xml": w.scene.to_xml(),
             })
+        cam = self.cfg.camera
         return {
             "intrinsics": {"fx": K.fx, "fy": K.fy, "cx": K.cx, "cy": K.cy, "width": K.width, "height": K.height},
-            "camera": {"name": CAMERA_NAME, "mount": "hand", "pos": list(self.cfg.camera.pos),
-                       "lookat": list(self.cfg.camera.lookat), "up": list(self.cfg.camera.up),
-                       "fovy": self.cfg.camera.fovy},
+            "camera": {"name": cam.name, "preset": cam.preset, "scale": cam.scale, "mount": cam.mount,
+                       "pos": list(cam.pos), "lookat": list(cam.lookat), "up": list(cam.up),
+                       "fovx": cam.fovx, "fovy": cam.fovy, "T_EC": self.worlds[0].T_EC.tolist()},
+            "depth_noise": to_plain(self.depth_noise),
             "depth_scale_m": DEPTH_SCALE,
             "seg_class_ids": dict(CLASS_IDS),
             "classes": classes,
@@ -113,16 +137,3 @@ class PartsGenerator:
         for w in self.worlds:
             w.close()
 
-
-def _plain(obj):
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    if isinstance(obj, (int, float, str, bool)) or obj is None:
-        return obj
-    return repr(obj)

@@ -19,7 +19,9 @@ import numpy as np
 
 from percept.data.base import KindConfig, PartsGenerator
 from percept.data.labels import depth_to_u16, part_keypoints, project_H, visibility
-from percept.data.world import CameraCfg, pose_xy_yaw, table_point_at_pixel
+from percept.data.world import pose_xy_yaw
+from percept.sim.distractors import table_point_at_pixel
+from percept.sim.scene import CameraSpec
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import rot_x, rot_y, rot_z
 
@@ -32,7 +34,7 @@ class ObbKeypointsConfig(KindConfig):
     this fraction of its size on each side. visibility_tol: occlusion tolerance, m."""
 
     parts: list[str] = field(default_factory=lambda: ["dsub_a1", "dsub_a2", "dsub_a3"])
-    camera: CameraCfg = field(default_factory=lambda: CameraCfg(width=160, height=120))
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.25))
     ee_height: tuple[float, float] = (0.22, 0.35)
     ee_xy: tuple[float, float] = (0.1, 0.08)
     ee_tilt_deg: float = 5.0
@@ -104,5 +106,5 @@ class ObbKeypointsGenerator(PartsGenerator):
                "keypoints_vis": visibility(k_uv, k_z, f.depth, cfg.visibility_tol),
                "n_distractors": n_d}
         if cfg.depth:
-            out["depth"] = depth_to_u16(f.depth)
+            out["depth"] = depth_to_u16(self.sensed_depth(f.depth, rng))
         return out

@@ -132,7 +132,7 @@ class PosePairsGenerator(PartsGenerator):
                "perturb": np.concatenate([dt, dr]),
                "distractor_group": int(group), "n_distractors": n_d}
         if need_depth:
-            out["depth"] = depth_to_u16(f.depth)
+            out["depth"] = depth_to_u16(self.sensed_depth(f.depth, rng))
             out["corners_vis"] = visibility(c_uv, c_z, f.depth, cfg.visibility_tol)
         if cfg.seg_mask:
             out["mask"] = (w.rec_geom[np.clip(f.geom, 0, None)] & (f.geom >= 0)).astype(np.uint8)

@@ -19,7 +19,8 @@ import numpy as np
 
 from percept.data.base import KindConfig, PartsGenerator
 from percept.data.labels import circle_ellipse, depth_to_u16, project_H, ring_geometry, visibility
-from percept.data.world import CameraCfg, pose_xy_yaw
+from percept.data.world import pose_xy_yaw
+from percept.sim.scene import CameraSpec
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import rot_x, rot_y, rot_z
 
@@ -28,8 +29,9 @@ R_FACING = np.diag([1.0, -1.0, -1.0])  # R_CH of a ring facing the camera: H's z
 
 @dataclass
 class RingSegConfig(KindConfig):
-    """camera: narrow field of view (30 deg) like Yan's structured-light sensor (about 90 mm
-    across at its 164 mm working distance). distance: (min, max) ring-centre depth along the optical axis, m (Yan: 164 mm).
+    """camera: Yan's close-range structured-light sensor (preset ``yan_gocator``: 98 x 71 mm at
+    its 164 mm clearance distance). distance: (min, max) ring-centre depth along the optical
+    axis, m (inside the sensor's measurement range, 164-274 mm).
     tilt_deg: ring plane tilt about the camera's x and y axes, each uniform in +-.
     roll_deg: rotation about the ring's axis, uniform in +-. centre_jitter: ring centre
     offset from the image centre, as a fraction of the half image size (uniform in +-).
@@ -39,8 +41,8 @@ class RingSegConfig(KindConfig):
     tolerance of groove visibility, m."""
 
     parts: list[str] = field(default_factory=lambda: ["ring_connector"])
-    camera: CameraCfg = field(default_factory=lambda: CameraCfg(fovy=30.0))
-    distance: tuple[float, float] = (0.12, 0.22)
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="yan_gocator", scale=0.1))
+    distance: tuple[float, float] = (0.17, 0.27)
     tilt_deg: float = 25.0
     roll_deg: float = 180.0
     centre_jitter: float = 0.3
@@ -116,7 +118,7 @@ class RingSegGenerator(PartsGenerator):
         out = {"rgb": f.rgb, "class_id": cid, "T_BC": T_BC, "T_BE": T_BE, "T_BH": T_BH, "T_CH": T_CH,
                "n_distractors": n_d}
         if cfg.depth:
-            out["depth"] = depth_to_u16(f.depth)
+            out["depth"] = depth_to_u16(self.sensed_depth(f.depth, rng))
         out["mask"] = (w.feature_geom[np.clip(f.geom, 0, None)] & (f.geom >= 0)).astype(np.uint8)
         centre = np.asarray(w.part.keypoints_H["hole_centre"], float)
         out["centre_uv"] = project_H(centre, T_CH, K)[0][0]

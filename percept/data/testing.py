@@ -25,10 +25,10 @@ def tiny_config(kind: str, root: str | Path, n: int = 8, shard_size: int = 4, si
         raise KeyError(f"unknown dataset kind {kind!r}; kinds: {sorted(KINDS)}")
     ds = {"kind": kind, **dataset}
     cam = dict(ds.pop("camera", {}) or {})
+    if "name" not in cam:  # the kind's own camera preset, at the tiny size
+        cam.setdefault("preset", KINDS[kind][0]().camera.preset)
     cam.setdefault("width", size)
     cam.setdefault("height", size)
-    if kind == "ring_seg":
-        cam.setdefault("fovy", 30.0)
     ds["camera"] = cam
     return generate_config_from_dict({"dataset": ds, "n": n, "shard_size": shard_size, "seed": seed,
                                       "out": str(Path(root) / kind), "progress": False})

@@ -23,6 +23,7 @@ from percept.sim.randomize import Appearance, randomize_appearance
 from percept.sim.render import DepthNoise, SceneRenderer
 from percept.sim.robot import FloatingEndEffector
 from percept.sim.scene import Scene, SceneConfig, build_scene
+from percept.sim.distractors import around, place_distractors
 
 
 __all__ = ["CameraCalib", "CameraImage", "Command", "EnvConfig", "Info", "InsertionEnv", "Observation",
@@ -69,8 +70,11 @@ class EnvConfig:
     prior_camera: if set, T_BH_prior is the receptacle pose as located once at reset by
     that (world) camera and mapped through its *believed* calibration, so calibration
     noise corrupts it as it would on a real cell (Insert-One's T_BC noise study).
+    depth_noise: the depth-sensor model of every observed depth image; None: each camera's
+    own (its preset's, :mod:`percept.sim.cameras`; none for a custom camera).
     settle_s: time the gripper closes before the episode starts (s). appearance: if set,
-    table texture, colours and lighting are randomized at each reset (seeded).
+    table material, colours and lighting are randomized at each reset (seeded,
+    :mod:`percept.sim.randomize`).
     receptacle_yaw: (rad) the receptacle stands rotated by this angle about its own z axis
     while T_BH_prior (and the in-hand start pose) still assume the configured pose: it
     was moved after it was last located. A controller cannot read this from T_BE."""
@@ -85,7 +89,7 @@ class EnvConfig:
     calib_sigma: tuple[float, float] = (0.0, 0.0)
     prior_sigma: tuple[float, float] = (0.0, 0.0)
     prior_camera: str | None = None
-    depth_noise: DepthNoise = field(default_factory=DepthNoise)
+    depth_noise: DepthNoise | None = None
     receptacle_motion: ReceptacleMotion | None = None
     settle_s: float = 0.3
     appearance: Appearance | None = None
@@ -244,23 +248,12 @@ class InsertionEnv:
         self.data.qvel[self.model.jnt_dofadr[self.model.joint("object_free").id]:][:6] = 0
 
     def _place_distractors(self) -> None:
-        n = self.cfg.scene.distractors
-        if n == 0:
-            return
-        hx, hy = self.cfg.scene.table_half
-        fx, fy = self.part.footprint
+        """Clutter within 25 cm of the receptacle (where the cameras look), off its footprint."""
+        sc = self.cfg.scene
         c = self._T_BH0[:3, 3]
-        # Clutter within 25 cm of the receptacle (where cameras look), off its footprint.
-        lo = np.maximum([-hx + 0.03, -hy + 0.03], c[:2] - 0.25)
-        hi = np.minimum([hx - 0.03, hy - 0.03], c[:2] + 0.25)
-        for i in range(n):
-            mid = self.model.body_mocapid[self.model.body(f"distractor{i}").id]
-            for _ in range(100):
-                p = self.rngs["distractors"].uniform(lo, hi)
-                if abs(p[0] - c[0]) > fx + 0.04 or abs(p[1] - c[1]) > fy + 0.04:
-                    break
-            self.data.mocap_pos[mid] = [p[0], p[1], 0.015]
-            self.data.mocap_quat[mid] = mat_to_quat(rot_z(self.rngs["distractors"].uniform(-np.pi, np.pi)))
+        keep_out = float(np.hypot(*self.part.footprint)) + 0.02
+        place_distractors(self.model, self.data, self.rngs["distractors"], sc.distractors, around(c, 0.25), c,
+                          keep_out, sc.table_half)
 
     def _noisy_calibration(self) -> dict[str, CameraCalib]:
         mujoco.mj_forward(self.model, self.data)
@@ -317,7 +310,8 @@ class InsertionEnv:
         images = {}
         for cam, mode in self.cfg.obs_cameras.items():
             f = self.renderer.render(self.data, cam, rgb=mode in ("rgb", "rgbd"), depth=mode in ("depth", "rgbd"))
-            depth = None if f.depth is None else self.cfg.depth_noise.apply(f.depth, self.rng)
+            noise = self.cfg.depth_noise if self.cfg.depth_noise is not None else self.renderer.cameras[cam].depth_noise()
+            depth = None if f.depth is None else noise.apply(f.depth, self.rng)
             images[cam] = CameraImage(f.rgb, depth)
         calib = {k: CameraCalib(v.K, v.mount, None if v.T_BC is None else v.T_BC.copy(),
                                 None if v.T_EC is None else v.T_EC.copy()) for k, v in self._calib.items()}

@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from percept.geometry.camera import Intrinsics, mjcam_to_optical
+from percept.sim.cameras import DepthNoise  # noqa: F401  (re-exported: the sensor model lives with the cameras)
 from percept.sim.scene import COLLISION_GROUP, Scene
 
 
@@ -25,26 +26,6 @@ class Frame:
     depth: np.ndarray | None = None
     seg: np.ndarray | None = None
     geom: np.ndarray | None = None
-
-
-@dataclass
-class DepthNoise:
-    """Depth-sensor model: Gaussian noise sigma_m (m), dropout below min_range_m (the
-    EA-CTFVS camera returns 0 closer than 0.12 m) and a random dropout fraction."""
-
-    sigma_m: float = 0.0
-    min_range_m: float = 0.0
-    dropout: float = 0.0
-
-    def apply(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        out = depth.astype(np.float32, copy=True)
-        if self.sigma_m > 0:
-            out += rng.normal(0.0, self.sigma_m, out.shape).astype(np.float32)
-        if self.dropout > 0:
-            out[rng.random(out.shape) < self.dropout] = 0.0
-        if self.min_range_m > 0:
-            out[depth < self.min_range_m] = 0.0
-        return out
 
 
 class _Pass:
@@ -136,8 +117,7 @@ class SceneRenderer:
         return self.cameras[camera]
 
     def intrinsics(self, camera: str) -> Intrinsics:
-        c = self._spec(camera)
-        return Intrinsics.from_fovy(c.fovy, c.width, c.height)
+        return self._spec(camera).intrinsics()
 
     def extrinsics(self, data: mujoco.MjData, camera: str) -> np.ndarray:
         """True T_BC (4, 4) of the optical frame in the world frame."""

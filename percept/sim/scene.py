@@ -6,7 +6,8 @@ experiment), the insertion object as a free body, the floating end-effector
 (:mod:`percept.sim.robot`), cameras, lights and distractors.
 
 Collision geoms live in group 3 (hidden from cameras); visual meshes in groups
-0-2 never collide. Physics settings follow the measurements in DESIGN.md.
+0-2 never collide. Frames and conventions: docs/conventions.md; each physics setting
+below says what it was measured against.
 """
 from __future__ import annotations
 
@@ -15,7 +16,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from percept.geometry.camera import Intrinsics
+from percept.sim.cameras import DepthNoise, fov_intrinsics, get_preset
 from percept.sim.parts import CLASS_IDS, PartBody, PartPair, make_part
+from percept.sim.randomize import add_background_bank
 from percept.sim.robot import ImpedanceParams, add_end_effector
 
 COLLISION_GROUP = 3
@@ -30,40 +34,107 @@ SOLIMP = (0.998, 0.9995, 0.0005, 0.5, 2.0)
 MAX_DISTRACTORS = 8
 
 
+_CUSTOM_DEFAULTS = dict(mount="world", pos=(0.35, 0.0, 0.35), lookat=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0),
+                        fovy=45.0, width=128, height=128)
+
+
 @dataclass
 class CameraSpec:
-    """A pinhole camera.
+    """A pinhole camera, either a named preset (:mod:`percept.sim.cameras`) or given field by field.
 
+    name: camera name in the scene (a preset's default: its ``camera``, e.g. "hand").
     mount: "world" (fixed) or "hand" (eye-in-hand, rigid on the end-effector).
     pos, lookat: camera position and a point it looks at, in the mount frame (m).
     up: approximate up direction of the image in the mount frame.
-    fovy: vertical field of view, degrees. width, height: pixels.
+    fovy: vertical field of view, degrees. fovx: horizontal field of view, degrees, or None
+      for square pixels. width, height: pixels.
+    preset: a preset name; it fixes mount, pose and field of view (given values must agree)
+      and the size is ``scale`` x its native resolution unless width/height are given.
+    scale: fraction of the preset's native resolution (presets only).
+
+    >>> c = CameraSpec(preset="d435_wrist", scale=0.2)
+    >>> c.name, c.mount, c.width, c.height, c.fovx
+    ('hand', 'hand', 128, 96, 87.0)
+    >>> CameraSpec(preset="d436")  # doctest: +IGNORE_EXCEPTION_DETAIL
+    Traceback (most recent call last):
+    ValueError: unknown camera preset 'd436'; valid presets: d435_wrist, front, yan_gocator
     """
 
-    name: str
-    mount: str = "world"
-    pos: tuple[float, float, float] = (0.35, 0.0, 0.35)
-    lookat: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    fovy: float = 45.0
-    width: int = 128
-    height: int = 128
+    name: str = ""
+    mount: str | None = None
+    pos: tuple[float, float, float] | None = None
+    lookat: tuple[float, float, float] | None = None
+    up: tuple[float, float, float] | None = None
+    fovy: float | None = None
+    width: int | None = None
+    height: int | None = None
+    fovx: float | None = None
+    preset: str = ""
+    scale: float | None = None
 
     def __post_init__(self) -> None:
+        if self.preset:
+            self._from_preset()
+        else:
+            if self.scale is not None:
+                raise ValueError(f"camera {self.name!r}: scale needs a preset")
+            for key, val in _CUSTOM_DEFAULTS.items():
+                if getattr(self, key) is None:
+                    setattr(self, key, val)
+        if not self.name:
+            raise ValueError("a camera needs a name (or a preset)")
+        for key in ("pos", "lookat", "up"):
+            setattr(self, key, tuple(float(x) for x in getattr(self, key)))
         if self.mount not in ("world", "hand"):
             raise ValueError(f"camera {self.name!r}: mount must be 'world' or 'hand', got {self.mount!r}")
-        if not (0 < self.fovy < 180) or self.width <= 0 or self.height <= 0:
-            raise ValueError(f"camera {self.name!r}: invalid fovy/width/height")
+        if not (0 < self.fovy < 180) or not (self.fovx is None or 0 < self.fovx < 180):
+            raise ValueError(f"camera {self.name!r}: invalid fovy/fovx {self.fovy}/{self.fovx}")
+        if int(self.width) != self.width or int(self.height) != self.height or self.width <= 0 or self.height <= 0:
+            raise ValueError(f"camera {self.name!r}: width and height must be positive integers, "
+                             f"got {self.width}x{self.height}")
+        self.width, self.height = int(self.width), int(self.height)
+
+    def _from_preset(self) -> None:
+        try:
+            p = get_preset(self.preset)
+        except KeyError as exc:
+            raise ValueError(exc.args[0]) from None
+        fixed = dict(mount=p.mount, pos=p.pos, lookat=p.lookat, up=p.up, fovy=p.vfov_deg, fovx=p.hfov_deg)
+        for key, val in fixed.items():
+            given = getattr(self, key)
+            same = given is None or (given == val if key == "mount" else
+                                     np.allclose(np.asarray(given, float), np.asarray(val, float), rtol=0, atol=1e-9))
+            if not same:
+                raise ValueError(f"camera preset {self.preset!r} fixes {key} = {val!r}, got {given!r}; "
+                                 "leave it out or describe a custom camera without 'preset'")
+            setattr(self, key, val)
+        self.name = self.name or p.camera
+        w, h = p.size(1.0 if self.scale is None else self.scale)
+        self.width = w if self.width is None else self.width
+        self.height = h if self.height is None else self.height
+
+    @property
+    def square_pixels(self) -> bool:
+        return self.fovx is None
+
+    def intrinsics(self) -> Intrinsics:
+        """Pinhole intrinsics of the rendered image (centred principal point)."""
+        if self.fovx is None:
+            return Intrinsics.from_fovy(self.fovy, self.width, self.height)
+        return fov_intrinsics(self.fovx, self.fovy, self.width, self.height)
+
+    def depth_noise(self) -> DepthNoise:
+        """The preset's depth-sensor model (no noise for a custom camera)."""
+        if not self.preset:
+            return DepthNoise()
+        p = get_preset(self.preset)
+        return DepthNoise(sigma_m=p.depth_sigma_m, min_range_m=p.min_range_m, dropout=p.depth_dropout)
 
 
-def default_cameras() -> list[CameraSpec]:
-    """Eye-in-hand camera beside the fingers plus one fixed front camera."""
-    return [
-        # 10 cm beside the TCP and 12 cm up, looking at a point 12 cm below the TCP.
-        CameraSpec("hand", mount="hand", pos=(0.0, 0.10, 0.12), lookat=(0.0, 0.0, -0.12),
-                   up=(1.0, 0.0, 0.0), fovy=58.0),
-        CameraSpec("front", mount="world", pos=(0.45, 0.0, 0.30), lookat=(0.0, 0.0, 0.02), fovy=40.0),
-    ]
+def default_cameras(hand_scale: float = 0.2, front_scale: float = 0.2) -> list[CameraSpec]:
+    """The eye-in-hand D435-like camera ("hand", 128 x 96 at 0.2) plus the fixed "front" camera
+    (128 x 128 at 0.2); see :mod:`percept.sim.cameras`."""
+    return [CameraSpec(preset="d435_wrist", scale=hand_scale), CameraSpec(preset="front", scale=front_scale)]
 
 
 @dataclass
@@ -77,6 +148,8 @@ class SceneConfig:
     distractors: number of distractor objects (<= 8).
     cone: "pyramidal" or "elliptic" friction cone; impratio, noslip_iterations as MuJoCo.
     shadowsize, offsamples: render quality; 0/0 is 5-10x faster on the CPU renderer.
+    backgrounds: table materials added for appearance randomisation (:mod:`percept.sim.randomize`),
+      drawn once from ``background_seed``.
     """
 
     part: str = "round_peg_round_hole"
@@ -94,12 +167,16 @@ class SceneConfig:
     noslip_iterations: int = 0
     shadowsize: int = 0
     offsamples: int = 0
+    backgrounds: int = 24
+    background_seed: int = 0
 
     def __post_init__(self) -> None:
         if self.object_start not in ("in_hand", "table"):
             raise ValueError(f"object_start must be 'in_hand' or 'table', got {self.object_start!r}")
         if self.cone not in ("pyramidal", "elliptic"):
             raise ValueError(f"cone must be 'pyramidal' or 'elliptic', got {self.cone!r}")
+        if self.backgrounds < 0 or self.shadowsize < 0:
+            raise ValueError(f"backgrounds and shadowsize must be >= 0, got {self.backgrounds}, {self.shadowsize}")
         if not 0 <= self.distractors <= MAX_DISTRACTORS:
             raise ValueError(f"distractors must be in [0, {MAX_DISTRACTORS}], got {self.distractors}")
         names = [c.name for c in self.cameras]
@@ -210,6 +287,7 @@ def build_scene(cfg: SceneConfig, part: PartPair | None = None) -> Scene:
                            rgb1=[0.55, 0.5, 0.45], rgb2=[0.5, 0.45, 0.4])
     mat = spec.add_material(name="table_mat", texrepeat=[6, 6])
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    add_background_bank(spec, cfg.backgrounds, np.random.default_rng([cfg.background_seed, 7]))
     w = spec.worldbody
     hx, hy = cfg.table_half
     w.add_geom(name="table:table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.02], pos=[0, 0, -0.02],
@@ -234,8 +312,16 @@ def build_scene(cfg: SceneConfig, part: PartPair | None = None) -> Scene:
 
     for cam in cfg.cameras:
         parent = w if cam.mount == "world" else spec.body("hand")
-        parent.add_camera(name=cam.name, pos=list(cam.pos), quat=list(_look_at_quat(cam.pos, cam.lookat, cam.up)),
-                          fovy=cam.fovy)
+        mc = parent.add_camera(name=cam.name, pos=list(cam.pos), quat=list(_look_at_quat(cam.pos, cam.lookat, cam.up)),
+                               fovy=cam.fovy)
+        if not cam.square_pixels:
+            # fx != fy: MuJoCo takes a sensor size (any length unit; here 1 per 1000 pixels),
+            # the resolution and the focal lengths in pixels, and then ignores fovy.
+            K = cam.intrinsics()
+            mc.sensor_size = [cam.width * 1e-3, cam.height * 1e-3]
+            mc.resolution = [cam.width, cam.height]
+            mc.focal_pixel = [K.fx, K.fy]
+            mc.principal_pixel = [0.0, 0.0]
 
     model = spec.compile()
     return Scene(cfg, part, spec, model, _geom_classes(model), rest_z)
