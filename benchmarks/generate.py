@@ -2,6 +2,7 @@
 
     python benchmarks/generate.py            # default configs (configs/dataset/*.yaml), n=600 per run
     python benchmarks/generate.py --n 200    # quicker
+    python benchmarks/generate.py --figures  # image figures of datasets/README.md instead (see figures())
 
 "samples_per_s" counts rendering + labelling + writing: n divided by the span from the first
 shard's start to the last shard's end (worker start-up and scene building excluded);
@@ -54,12 +55,74 @@ def run(kind: str, n: int, jobs: int, shard_size: int, root: Path) -> dict:
             "checksums": [s["sha256"] for s in meta["shards"]]}
 
 
+def figures(kind: str, n: int) -> dict:
+    """Image figures of ``kind``'s default config over samples 0..n-1 of seed 0: frames that show
+    the gripper or held part (pixels of the "robot" class or of the object's geoms), receptacle
+    pixels and projected top-face size, keypoint visibility fractions, stored-depth holes, and
+    the render cost of one RGB-D frame with and without shadows."""
+    import time
+
+    import numpy as np
+
+    from percept.data.config import make_generator
+    from percept.data.labels import u16_to_depth
+    from percept.sim.parts import CLASS_IDS
+
+    cfg = generate_config_from_dict({"dataset": _dataset_yaml(kind), "n": n, "progress": False})
+    gen = make_generator(cfg)
+    rng = np.random.default_rng(0)
+    with_gripper, rec_px, extent_px, holes, vis = 0, [], [], [], np.zeros(3)
+    for i in range(n):
+        s = gen.sample(rng, i)
+        _, w = gen.world_for(i)
+        f = w.render(depth=True, seg=True)
+        held = (f.seg == CLASS_IDS["robot"]).sum() + np.isin(f.geom, w.obj_geoms).sum()
+        with_gripper += held > 0
+        rec_px.append(int((w.rec_geom[np.clip(f.geom, 0, None)] & (f.geom >= 0)).sum()))
+        c = s["corners_uv"]
+        extent_px.append(float(np.linalg.norm(c.max(0) - c.min(0)) / np.sqrt(2)))
+        if "depth" in s:
+            holes.append(float((u16_to_depth(s["depth"]) == 0).mean() - (f.depth == 0).mean()))
+        for key in ("keypoints_vis", "corners_vis"):
+            if key in s:
+                np.add.at(vis, s[key].astype(int), 1)
+    w = gen.worlds[0]
+    cost = {}
+    for size in (0, 512, 1024, 2048):
+        w.model.vis.quality.shadowsize = size  # shadow maps are sized when the GL context is made
+        w.renderer.close()
+        w.model.light_castshadow[w.model.light("key_light").id] = size > 0
+        w.render(depth=True, seg=False)
+        t0 = time.perf_counter()
+        for _ in range(50):
+            w.render(depth=True, seg=False)
+        cost[f"shadow{size}_ms"] = round(1e3 * (time.perf_counter() - t0) / 50, 2)
+    K = gen.K
+    out = {"camera": f"{gen.cfg.camera.preset} {K.width}x{K.height} fx={K.fx:.1f} fy={K.fy:.1f}",
+           "frames_with_gripper_or_held_part": f"{with_gripper}/{n}",
+           "receptacle_px_median": float(np.median(rec_px)),
+           "receptacle_fraction_median": round(float(np.median(rec_px)) / (K.width * K.height), 4),
+           "top_face_px_median": round(float(np.median(extent_px)), 1),
+           "render_rgbd_ms": cost}
+    if vis.sum():
+        out["visibility_out_occluded_visible"] = (vis / vis.sum()).round(3).tolist()
+    if holes:
+        out["depth_holes_added_by_noise"] = round(float(np.mean(holes)), 4)
+    gen.close()
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=600, help="samples per run")
     ap.add_argument("--shard-size", type=int, default=50)
     ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    ap.add_argument("--figures", action="store_true", help="print the image figures (datasets/README.md) instead")
     args = ap.parse_args()
+    if args.figures:
+        for kind in args.kinds:
+            print(json.dumps({kind: figures(kind, min(args.n, 150))}), flush=True)
+        return
     load0 = os.getloadavg()[0]
     results = {}
     with tempfile.TemporaryDirectory(prefix="bench_generate_") as tmp:

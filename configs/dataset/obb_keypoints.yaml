@@ -5,7 +5,7 @@ name: obb_keypoints
 parts: [dsub_a1, dsub_a2, dsub_a3]
 camera:
   preset: d435_wrist   # RealSense-D435-like, 87 x 58 deg at 640 x 480 (percept/sim/cameras.py)
-  scale: 0.25          # -> 160 x 120
+  scale: 0.4           # -> 256 x 192
   width: null          # null: scale x native width; set both to render another size
   height: null
 appearance:            # percept/sim/randomize.py, the same as evaluation episodes
@@ -16,14 +16,17 @@ appearance:            # percept/sim/randomize.py, the same as evaluation episod
   distractor_colors: true
 backgrounds: 24        # table materials in the bank (drawn once from the seed)
 depth_noise: null      # null: the camera preset's depth model
-shadowsize: 1024       # key-light shadow map (0 = no shadows)
+shadowsize: 512        # key-light shadow map (0 = no shadows; +3 ms/frame at 256 x 192)
 held_object: true    # the male plug in the gripper
 depth: true
 distractors: [0, 8]
 table_half: [0.8, 0.6]   # m; larger than the insertion scenes so views rarely see past the edge
-ee_height: [0.22, 0.35]    # tool-centre height above the table, m (EA-CTFVS starts ~35 cm up)
+ee_height: [0.18, 0.30]    # tool-centre height above the table, m (camera 27-39 cm above it)
 ee_xy: [0.1, 0.08]
 ee_tilt_deg: 5.0
 ee_yaw_deg: 180.0
 image_margin: 0.12         # receptacle centre drawn inside the image less this margin
+edge_fraction: 0.25        # views with the receptacle on an image edge (keypoints out of frame)
+edge_band: 0.06            # +- band around the edge, fraction of the image size
+behind_held_fraction: 0.2  # views with the receptacle behind the held part (keypoints occluded)
 visibility_tol: 0.003

@@ -31,21 +31,31 @@ class ObbKeypointsConfig(KindConfig):
     """camera: 160x120 (4:3 like the D435's 640x480). ee_height: (min, max) height of the tool-centre point above the table, m.
     ee_xy: +- range of its (x, y), m. ee_tilt_deg: +- tilt about E's x and y.
     ee_yaw_deg: +- yaw. image_margin: the receptacle centre is drawn inside the image less
-    this fraction of its size on each side. visibility_tol: occlusion tolerance, m."""
+    this fraction of its size on each side, except in the harder views: edge_fraction of the
+    samples put it within +-``edge_band`` (fraction of the image size) of an image edge, so
+    that keypoints leave the frame; behind_held_fraction put it within +-10 % of the image
+    around where the held part is seen, so that the part and fingers occlude keypoints.
+    visibility_tol: occlusion tolerance, m."""
 
     parts: list[str] = field(default_factory=lambda: ["dsub_a1", "dsub_a2", "dsub_a3"])
-    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.25))
-    ee_height: tuple[float, float] = (0.22, 0.35)
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.4))
+    ee_height: tuple[float, float] = (0.18, 0.30)
     ee_xy: tuple[float, float] = (0.1, 0.08)
     ee_tilt_deg: float = 5.0
     ee_yaw_deg: float = 180.0
     image_margin: float = 0.12
+    edge_fraction: float = 0.25
+    edge_band: float = 0.06
+    behind_held_fraction: float = 0.2
     visibility_tol: float = 0.003
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if not 0 <= self.image_margin < 0.5:
             raise ValueError("image_margin must be in [0, 0.5)")
+        if not (0 <= self.edge_fraction and 0 <= self.behind_held_fraction
+                and self.edge_fraction + self.behind_held_fraction <= 1):
+            raise ValueError("edge_fraction and behind_held_fraction must be >= 0 with a sum <= 1")
 
 
 class ObbKeypointsGenerator(PartsGenerator):
@@ -65,6 +75,32 @@ class ObbKeypointsGenerator(PartsGenerator):
                 "keypoints_vis": ("uint8", (4,)),
                 "n_distractors": ("int16", ())}
 
+    def _centre_pixels(self, rng: np.random.Generator, w, T_BE: np.ndarray) -> np.ndarray:
+        """(8, 2) candidate pixels for the receptacle centre, in one of three views (a fixed
+        number of draws whichever is picked): on an image edge (``edge_fraction``: some
+        keypoints fall out of frame), around where the held part's origin projects
+        (``behind_held_fraction``: the held part and fingers hide some keypoints), else
+        inside the image less ``image_margin``."""
+        cfg, K = self.cfg, self.K
+        size = np.array([K.width, K.height], float)
+        mode = rng.random()
+        m = cfg.image_margin
+        inner = rng.uniform(m, 1 - m, (8, 2)) * size
+        side = rng.integers(4, size=8)
+        along, across = rng.random(8), rng.uniform(-cfg.edge_band, cfg.edge_band, 8)
+        near = rng.uniform(-0.1, 0.1, (8, 2)) * size
+        if mode < cfg.edge_fraction:
+            uv = np.where((side % 2 == 0)[:, None], np.stack([along, (side // 2) + across], 1),
+                          np.stack([(side // 2) + across, along], 1))
+            return uv * size
+        if mode < cfg.edge_fraction + cfg.behind_held_fraction and w.held_object:
+            T_BO = T_BE @ inv_pose(w.part.grasp.T_OG)
+            T_BC = T_BE @ w.T_EC
+            o_C = inv_pose(T_BC)[:3, :3] @ T_BO[:3, 3] + inv_pose(T_BC)[:3, 3]
+            if o_C[2] > 0:
+                return np.array([K.fx * o_C[0] / o_C[2] + K.cx, K.fy * o_C[1] / o_C[2] + K.cy]) + near
+        return inner
+
     def sample(self, rng: np.random.Generator, index: int) -> dict:
         cfg, K = self.cfg, self.K
         cid, w = self.world_for(index)
@@ -74,8 +110,7 @@ class ObbKeypointsGenerator(PartsGenerator):
         yaw = np.deg2rad(rng.uniform(-cfg.ee_yaw_deg, cfg.ee_yaw_deg))
         T_BE = make_pose(rot_z(yaw) @ rot_x(tx) @ rot_y(ty), [x, y, h])
         T_BC = T_BE @ w.T_EC
-        m = cfg.image_margin
-        cand = rng.uniform([m * K.width, m * K.height], [(1 - m) * K.width, (1 - m) * K.height], (8, 2))
+        cand = self._centre_pixels(rng, w, T_BE)
         ryaw = rng.uniform(-np.pi, np.pi)
         fx, fy = w.part.footprint
         hx, hy = w.scene.config.table_half

@@ -9,7 +9,7 @@ explicit width x height, which scales each axis separately); the field of view n
 Pixels need not be square: 87 x 58 deg at 640 x 480 gives fx != fy. MuJoCo renders such a
 camera when it is given a sensor size, a resolution and focal lengths in pixels
 (``MjsCamera.sensor_size`` / ``resolution`` / ``focal_pixel``; ``fovy`` is then ignored), see
-:func:`percept.sim.scene.build_scene`. :func:`camera_intrinsics` gives the matching
+:func:`percept.sim.scene.build_scene`. :meth:`CameraPreset.intrinsics` (:func:`fov_intrinsics`) gives the matching
 :class:`~percept.geometry.camera.Intrinsics` (principal point at the image centre).
 
 >>> p = PRESETS["d435_wrist"]
@@ -93,9 +93,9 @@ class DepthNoise:
     def apply(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         out = depth.astype(np.float32, copy=True)
         if self.sigma_m > 0:
-            out += rng.normal(0.0, self.sigma_m, out.shape).astype(np.float32)
+            out += np.float32(self.sigma_m) * rng.standard_normal(out.shape, dtype=np.float32)
         if self.dropout > 0:
-            out[rng.random(out.shape) < self.dropout] = 0.0
+            out[rng.random(out.shape, dtype=np.float32) < self.dropout] = 0.0
         if self.min_range_m > 0:
             out[depth < self.min_range_m] = 0.0
         out[~(depth > 0)] = 0.0

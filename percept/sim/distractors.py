@@ -45,11 +45,11 @@ def in_view(T_BC: np.ndarray, K: Intrinsics, margin: float = 0.1) -> Region:
 
     def draw(rng: np.random.Generator) -> np.ndarray:
         uv = rng.uniform(lo, hi, (CANDIDATES, 2))
-        out = np.full((CANDIDATES, 2), np.nan)
-        for i, p in enumerate(uv):
-            q = table_point_at_pixel(p, T_BC, K, 0.0)
-            if q is not None:
-                out[i] = q[:2]
+        rays = np.stack([(uv[:, 0] - K.cx) / K.fx, (uv[:, 1] - K.cy) / K.fy, np.ones(CANDIDATES)], 1) @ T_BC[:3, :3].T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = -T_BC[2, 3] / rays[:, 2]
+        out = T_BC[:2, 3] + s[:, None] * rays[:, :2]
+        out[~((rays[:, 2] < -1e-6) & (s > 0))] = np.nan  # the ray misses the table plane
         return out
 
     return draw

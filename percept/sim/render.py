@@ -74,6 +74,7 @@ class _Pass:
             old = flags.copy()
             flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
             flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+            flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False  # ids need no shadow map (it is the costly pass)
             try:
                 buf = np.empty((self.height, self.width, 3), np.uint8)
                 mujoco.mjr_render(self.rect, self.scene, self.ctx)

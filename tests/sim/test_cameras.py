@@ -106,3 +106,17 @@ def test_depth_noise_keeps_no_return_pixels_empty():
     depth = np.array([[0.0, 0.3, 0.3]], np.float32)
     out = DepthNoise(sigma_m=0.01).apply(depth, np.random.default_rng(0))
     assert out[0, 0] == 0.0 and out[0, 1] != np.float32(0.3)
+
+
+def test_in_view_candidates_are_where_their_pixels_meet_the_table():
+    from percept.geometry.so3 import rot_x
+    from percept.sim.distractors import in_view, table_point_at_pixel
+
+    K = CameraSpec(preset="d435_wrist", scale=0.2).intrinsics()
+    T_BC = make_pose(rot_x(np.pi + 0.3), [0.0, 0.0, 0.3])  # looking down, tilted
+    xy = in_view(T_BC, K, margin=0.0)(np.random.default_rng(1))
+    rng = np.random.default_rng(1)
+    uv = rng.uniform([0, 0], [K.width, K.height], (len(xy), 2))
+    for p, q in zip(xy, uv):
+        ref = table_point_at_pixel(q, T_BC, K, 0.0)
+        assert (ref is None and np.isnan(p).all()) or np.allclose(p, ref[:2], atol=1e-12)
