@@ -120,3 +120,13 @@ def test_in_view_candidates_are_where_their_pixels_meet_the_table():
     for p, q in zip(xy, uv):
         ref = table_point_at_pixel(q, T_BC, K, 0.0)
         assert (ref is None and np.isnan(p).all()) or np.allclose(p, ref[:2], atol=1e-12)
+
+
+def test_docstring_examples():
+    import doctest
+
+    import percept.sim.cameras
+    import percept.sim.scene
+
+    for module in (percept.sim.cameras, percept.sim.scene):
+        assert doctest.testmod(module).failed == 0
