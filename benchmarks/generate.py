@@ -2,6 +2,7 @@
 
     python benchmarks/generate.py            # default configs (configs/dataset/*.yaml), n=600 per run
     python benchmarks/generate.py --n 200    # quicker
+    python benchmarks/generate.py --shadowsize 0  # the cost of shadows
     python benchmarks/generate.py --figures  # image figures of datasets/README.md instead (see figures())
 
 "samples_per_s" counts rendering + labelling + writing: n divided by the span from the first
@@ -38,9 +39,12 @@ def _dataset_yaml(kind: str) -> dict:
     return OmegaConf.to_container(OmegaConf.load(REPO / "configs" / "dataset" / f"{kind}.yaml"), resolve=True)
 
 
-def run(kind: str, n: int, jobs: int, shard_size: int, root: Path) -> dict:
+def run(kind: str, n: int, jobs: int, shard_size: int, root: Path, shadowsize: int | None = None) -> dict:
     out = root / f"{kind}_j{jobs}"
-    cfg = generate_config_from_dict({"dataset": _dataset_yaml(kind), "n": n, "shard_size": shard_size,
+    ds = _dataset_yaml(kind)
+    if shadowsize is not None:
+        ds["shadowsize"] = shadowsize
+    cfg = generate_config_from_dict({"dataset": ds, "n": n, "shard_size": shard_size,
                                      "jobs": jobs, "out": str(out), "progress": False})
     rep = generate(cfg)
     assert rep.complete, f"{kind} jobs={jobs} did not complete"
@@ -71,16 +75,20 @@ def figures(kind: str, n: int) -> dict:
     cfg = generate_config_from_dict({"dataset": _dataset_yaml(kind), "n": n, "progress": False})
     gen = make_generator(cfg)
     rng = np.random.default_rng(0)
-    with_gripper, rec_px, extent_px, holes, vis = 0, [], [], [], np.zeros(3)
+    with_gripper, rec_px, extent_px, holes, vis, dist = 0, [], [], [], np.zeros(3), []
     for i in range(n):
         s = gen.sample(rng, i)
         _, w = gen.world_for(i)
         f = w.render(depth=True, seg=True)
         held = (f.seg == CLASS_IDS["robot"]).sum() + np.isin(f.geom, w.obj_geoms).sum()
         with_gripper += held > 0
+        dist.append(float(s["T_CH"][2, 3]))
         rec_px.append(int((w.rec_geom[np.clip(f.geom, 0, None)] & (f.geom >= 0)).sum()))
-        c = s["corners_uv"]
-        extent_px.append(float(np.linalg.norm(c.max(0) - c.min(0)) / np.sqrt(2)))
+        if "corners_uv" in s:  # top-face size: the corners' bounding-box diagonal / sqrt(2)
+            c = s["corners_uv"]
+            extent_px.append(float(np.linalg.norm(c.max(0) - c.min(0)) / np.sqrt(2)))
+        else:  # ring: the outer ellipse's major axis
+            extent_px.append(2.0 * float(max(s["ellipse_outer"][2:4])))
         if "depth" in s:
             holes.append(float((u16_to_depth(s["depth"]) == 0).mean() - (f.depth == 0).mean()))
         for key in ("keypoints_vis", "corners_vis"):
@@ -88,7 +96,7 @@ def figures(kind: str, n: int) -> dict:
                 np.add.at(vis, s[key].astype(int), 1)
     w = gen.worlds[0]
     cost = {}
-    for size in (0, 512, 1024, 2048):
+    for size in (0, 256, 512, 1024, 2048):
         w.model.vis.quality.shadowsize = size  # shadow maps are sized when the GL context is made
         w.renderer.close()
         w.model.light_castshadow[w.model.light("key_light").id] = size > 0
@@ -103,6 +111,7 @@ def figures(kind: str, n: int) -> dict:
            "receptacle_px_median": float(np.median(rec_px)),
            "receptacle_fraction_median": round(float(np.median(rec_px)) / (K.width * K.height), 4),
            "top_face_px_median": round(float(np.median(extent_px)), 1),
+           "receptacle_depth_m_median": round(float(np.median(dist)), 3),
            "render_rgbd_ms": cost}
     if vis.sum():
         out["visibility_out_occluded_visible"] = (vis / vis.sum()).round(3).tolist()
@@ -117,6 +126,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=600, help="samples per run")
     ap.add_argument("--shard-size", type=int, default=50)
     ap.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    ap.add_argument("--shadowsize", type=int, default=None, help="override the configs' shadow-map size")
     ap.add_argument("--figures", action="store_true", help="print the image figures (datasets/README.md) instead")
     args = ap.parse_args()
     if args.figures:
@@ -127,8 +137,8 @@ def main() -> None:
     results = {}
     with tempfile.TemporaryDirectory(prefix="bench_generate_") as tmp:
         for kind in args.kinds:
-            r1 = run(kind, args.n, 1, args.shard_size, Path(tmp))
-            r2 = run(kind, args.n, 2, args.shard_size, Path(tmp))
+            r1 = run(kind, args.n, 1, args.shard_size, Path(tmp), args.shadowsize)
+            r2 = run(kind, args.n, 2, args.shard_size, Path(tmp), args.shadowsize)
             same = r1.pop("checksums") == r2.pop("checksums")
             results[kind] = {"jobs1_samples_per_s": r1["samples_per_s"], "jobs2_samples_per_s": r2["samples_per_s"],
                              "jobs1_samples_per_s_wall": r1["samples_per_s_wall"],

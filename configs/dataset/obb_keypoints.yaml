@@ -5,7 +5,7 @@ name: obb_keypoints
 parts: [dsub_a1, dsub_a2, dsub_a3]
 camera:
   preset: d435_wrist   # RealSense-D435-like, 87 x 58 deg at 640 x 480 (percept/sim/cameras.py)
-  scale: 0.4           # -> 256 x 192
+  scale: 0.5           # -> 320 x 240
   width: null          # null: scale x native width; set both to render another size
   height: null
 appearance:            # percept/sim/randomize.py, the same as evaluation episodes
@@ -16,7 +16,7 @@ appearance:            # percept/sim/randomize.py, the same as evaluation episod
   distractor_colors: true
 backgrounds: 24        # table materials in the bank (drawn once from the seed)
 depth_noise: null      # null: the camera preset's depth model
-shadowsize: 512        # key-light shadow map (0 = no shadows; +3 ms/frame at 256 x 192)
+shadowsize: 256        # key-light shadow map (0 = no shadows); cost: datasets/README.md
 held_object: true    # the male plug in the gripper
 depth: true
 distractors: [0, 8]

@@ -16,7 +16,7 @@ appearance:            # percept/sim/randomize.py, the same as evaluation episod
   distractor_colors: true
 backgrounds: 24        # table materials in the bank (drawn once from the seed)
 depth_noise: null      # null: the camera preset's depth model
-shadowsize: 512        # key-light shadow map (0 = no shadows; +3 ms/frame at 256 x 192)
+shadowsize: 256        # key-light shadow map (0 = no shadows); cost: datasets/README.md
 held_object: true    # component A in the gripper beside the camera
 depth: true
 distractors: [0, 4]

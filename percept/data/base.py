@@ -50,7 +50,7 @@ class KindConfig:
     appearance: Appearance = field(default_factory=lambda: Appearance(color_jitter=0.1))
     backgrounds: int = 24
     depth_noise: DepthNoise | None = None
-    shadowsize: int = 512
+    shadowsize: int = 256
     held_object: bool = True
     depth: bool = True
     distractors: tuple[int, int] = (0, 8)

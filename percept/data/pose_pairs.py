@@ -28,13 +28,14 @@ import numpy as np
 from percept.data.base import POSE, KindConfig, PartsGenerator
 from percept.data.labels import depth_to_u16, part_keypoints, polygon_mask, project_H, visibility
 from percept.data.world import pose_xy_yaw
+from percept.sim.scene import CameraSpec
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import euler_xyz_to_mat, rot_z
 
 
 @dataclass
 class PosePairsConfig(KindConfig):
-    """bottleneck_height: lift of the bottleneck above the seated pose, m. bottleneck_yaw_deg:
+    """camera: the D435-like wrist camera at 256 x 192. bottleneck_height: lift of the bottleneck above the seated pose, m. bottleneck_yaw_deg:
     end-effector yaw about H's z at the bottleneck. trans_range: +- (x, y, z) perturbation,
     m. rot_range_deg: +- (roll x, pitch y, yaw z), degrees. distractor_fraction: fraction of
     each part's images with distractors (spread evenly over the sample index).
@@ -42,6 +43,7 @@ class PosePairsConfig(KindConfig):
     the receptacle's rendered instance mask. visibility_tol: occlusion tolerance, m."""
 
     parts: list[str] = field(default_factory=lambda: ["dsub_a1", "dsub_a2", "dsub_a3"])
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.4))
     depth: bool = False
     distractors: tuple[int, int] = (2, 8)
     bottleneck_height: float = 0.12
