@@ -65,3 +65,19 @@ def test_obb_keypoints_exercise_every_visibility_case_and_noisy_depth():
             assert frac[case] >= 0.05, f"{name}: {frac[case]:.3f} of keypoints"
     finally:
         gen.close()
+
+
+def test_meta_records_the_camera_preset_and_depth_model():
+    gen = _generator("pose_pairs")
+    try:
+        meta = gen.meta()
+        cam, K = meta["camera"], meta["intrinsics"]
+        assert (cam["preset"], cam["scale"], cam["mount"]) == ("d435_wrist", 0.4, "hand")
+        assert (K["width"], K["height"]) == (256, 192) and K["fx"] != K["fy"]
+        np.testing.assert_allclose(cam["T_EC"], gen.worlds[0].T_EC, atol=1e-12)
+        assert meta["depth_noise"] == {"sigma_m": 0.001, "min_range_m": 0.12, "dropout": 0.02}
+        import json
+
+        json.dumps(meta)  # plain JSON all the way down
+    finally:
+        gen.close()
