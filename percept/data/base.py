@@ -64,6 +64,11 @@ class KindConfig:
         unknown = [p for p in self.parts if p not in part_names()]
         if unknown:
             raise ValueError(f"unknown part(s) {unknown}; valid parts: {', '.join(part_names())}")
+        if self.camera.mount != "hand":
+            raise ValueError(f"the dataset camera must be mounted on the hand (an eye-in-hand preset such as "
+                             f"'d435_wrist' or 'yan_gocator'), got mount {self.camera.mount!r}")
+        if self.backgrounds < 0 or self.shadowsize < 0:
+            raise ValueError(f"backgrounds and shadowsize must be >= 0, got {self.backgrounds}, {self.shadowsize}")
         lo, hi = self.distractors
         if not 0 <= lo <= hi <= 8:
             raise ValueError(f"distractors must be (min, max) with 0 <= min <= max <= 8, got {self.distractors}")

@@ -7,6 +7,12 @@ motion, appearance) are built recursively by :func:`percept.strict.from_dict`.
 >>> cfg = env_config_from_dict({"scene": {"part": "square_peg_square_hole"}, "control_hz": 10})
 >>> cfg.scene.part, cfg.control_hz
 ('square_peg_square_hole', 10)
+
+Cameras are named presets (``percept.sim.cameras``), rendered at a chosen scale:
+
+>>> cam = scene_config_from_dict({"cameras": [{"preset": "d435_wrist", "scale": 0.2}]}).cameras[0]
+>>> cam.name, cam.width, cam.height, round(cam.intrinsics().fx, 2), round(cam.intrinsics().fy, 2)
+('hand', 128, 96, 67.44, 86.59)
 """
 from __future__ import annotations
 

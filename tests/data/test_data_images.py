@@ -81,3 +81,12 @@ def test_meta_records_the_camera_preset_and_depth_model():
         json.dumps(meta)  # plain JSON all the way down
     finally:
         gen.close()
+
+
+def test_dataset_camera_must_be_eye_in_hand():
+    from percept.strict import ConfigError
+
+    with pytest.raises(ConfigError, match="mounted on the hand"):
+        generate_config_from_dict({"dataset": {"kind": "pose_pairs", "camera": {"preset": "front"}}})
+    with pytest.raises(ConfigError, match="valid presets"):
+        generate_config_from_dict({"dataset": {"kind": "pose_pairs", "camera": {"preset": "d435"}}})

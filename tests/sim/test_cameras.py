@@ -126,7 +126,8 @@ def test_docstring_examples():
     import doctest
 
     import percept.sim.cameras
+    import percept.sim.config
     import percept.sim.scene
 
-    for module in (percept.sim.cameras, percept.sim.scene):
+    for module in (percept.sim.cameras, percept.sim.config, percept.sim.scene):
         assert doctest.testmod(module).failed == 0
