@@ -145,7 +145,9 @@ class SceneConfig:
     receptacle_pos: (3,) position of H's origin offset from resting on the table (m);
       z = 0 puts the receptacle on the table. receptacle_rpy: (3,) tilt (rad).
     object_start: "in_hand" (grasped above the receptacle) or "table" (standing on the table).
-    distractors: number of distractor objects (<= 8).
+    cameras: the scene's cameras (default: :func:`default_cameras`, the "hand" and "front" presets).
+    distractors: number of distractor slots (<= 8), placed at reset by
+      :func:`percept.sim.distractors.place_distractors`.
     cone: "pyramidal" or "elliptic" friction cone; impratio, noslip_iterations as MuJoCo.
     shadowsize, offsamples: render quality; 0/0 is 5-10x faster on the CPU renderer.
     backgrounds: table materials added for appearance randomisation (:mod:`percept.sim.randomize`),
