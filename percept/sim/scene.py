@@ -149,7 +149,9 @@ class SceneConfig:
     distractors: number of distractor slots (<= 8), placed at reset by
       :func:`percept.sim.distractors.place_distractors`.
     cone: "pyramidal" or "elliptic" friction cone; impratio, noslip_iterations as MuJoCo.
-    shadowsize, offsamples: render quality; 0/0 is 5-10x faster on the CPU renderer.
+    shadowsize, offsamples: render quality. shadowsize: the key light's shadow map (256, as in
+      the datasets, about doubles the CPU render time of a small frame; 0 = no shadows).
+      offsamples: multisampling (0 is several times faster on the CPU renderer).
     backgrounds: table materials added for appearance randomisation (:mod:`percept.sim.randomize`),
       drawn once from ``background_seed``.
     """
@@ -167,7 +169,7 @@ class SceneConfig:
     cone: str = "elliptic"
     impratio: float = 100.0  # elliptic cone: grasped-part creep 0.04 mm/s (10 -> 0.4 mm/s; pyramidal 10 mm/s)
     noslip_iterations: int = 0
-    shadowsize: int = 0
+    shadowsize: int = 256
     offsamples: int = 0
     backgrounds: int = 24
     background_seed: int = 0
