@@ -22,13 +22,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import percept  # noqa: F401  (first: it chooses the GL backend before mujoco loads)
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from percept.data.config import generate_config_from_dict  # noqa: E402
-from percept.data.format import load_meta  # noqa: E402
-from percept.data.generate import generate  # noqa: E402
+from percept.data.config import generate_config_from_dict
+from percept.data.format import load_meta
+from percept.data.generate import generate
 
 KINDS = ("ring_seg", "obb_keypoints", "pose_pairs")
 

@@ -55,8 +55,8 @@ def physics(part: str, sim_s: float, press_N: float = 30.0) -> dict:
 
 def rendering(repeats: int) -> dict:
     out = {}
-    for w, h in ((128, 128), (256, 256), (640, 480)):
-        cams = [CameraSpec(c.name, c.mount, c.pos, c.lookat, c.up, c.fovy, w, h) for c in default_cameras()]
+    for w, h in ((128, 96), (320, 240), (640, 480)):
+        cams = [CameraSpec(c.name, preset=c.preset, width=w, height=h) for c in default_cameras()]
         env = InsertionEnv(EnvConfig(scene=SceneConfig(cameras=cams, distractors=4)))
         env.reset(0)
         r = env.renderer

@@ -17,8 +17,7 @@ from percept.sim.parts import PartPair
 #: Depth is stored as uint16 in units of 0.1 mm (max 6.5534 m); 0 means no return.
 DEPTH_SCALE = 1e-4
 VIS_OUTSIDE, VIS_OCCLUDED, VIS_VISIBLE = 0, 1, 2
-CORNER_NAMES = ("corner0", "corner1", "corner2", "corner3")
-KEYPOINT_NAMES = ("kp0", "kp1", "kp2", "kp3")
+from percept.sim.parts.keypoints import CORNER_NAMES, KEYPOINT_NAMES  # noqa: F401  (re-exported)
 
 
 def depth_to_u16(depth_m: np.ndarray, max_m: float = 6.5534) -> np.ndarray:

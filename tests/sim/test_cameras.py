@@ -1,22 +1,19 @@
 """Camera presets: non-square pixels render where Intrinsics project; strict preset configs."""
 from __future__ import annotations
 
-import os
-
+import percept  # noqa: F401  (first: it chooses the GL backend before mujoco loads)
 import mujoco
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from percept.geometry.camera import depth_to_points, project_points_world  # noqa: E402
-from percept.geometry.se3 import make_pose  # noqa: E402
-from percept.sim.cameras import PRESETS, DepthNoise  # noqa: E402
-from percept.sim.config import scene_config_from_dict  # noqa: E402
-from percept.sim.render import SceneRenderer  # noqa: E402
-from percept.sim.robot import FloatingEndEffector, ImpedanceParams  # noqa: E402
-from percept.sim.scene import CameraSpec, SceneConfig, build_scene, default_cameras  # noqa: E402
-from percept.strict import ConfigError  # noqa: E402
+from percept.geometry.camera import depth_to_points, project_points_world
+from percept.geometry.se3 import make_pose
+from percept.sim.cameras import PRESETS, DepthNoise
+from percept.sim.config import scene_config_from_dict
+from percept.sim.render import SceneRenderer
+from percept.sim.robot import FloatingEndEffector, ImpedanceParams
+from percept.sim.scene import CameraSpec, SceneConfig, build_scene, default_cameras
+from percept.strict import ConfigError
 
 
 @pytest.fixture(scope="module")

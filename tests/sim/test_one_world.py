@@ -1,19 +1,15 @@
 """Evaluation episodes and datasets are one world: same camera presets, scene, appearance, distractors."""
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from percept.data.world import PartWorld  # noqa: E402
-from percept.geometry.se3 import inv_pose  # noqa: E402
-from percept.sim.distractors import HIDDEN_GROUP  # noqa: E402
-from percept.sim.env import EnvConfig, InsertionEnv  # noqa: E402
-from percept.sim.randomize import Appearance  # noqa: E402
-from percept.sim.scene import CameraSpec, SceneConfig  # noqa: E402
+from percept.data.world import PartWorld
+from percept.geometry.se3 import inv_pose
+from percept.sim.distractors import HIDDEN_GROUP
+from percept.sim.env import EnvConfig, InsertionEnv
+from percept.sim.randomize import Appearance
+from percept.sim.scene import CameraSpec, SceneConfig
 
 
 @pytest.mark.parametrize("preset,scale", [("d435_wrist", 0.2), ("yan_gocator", 0.1)])
