@@ -96,3 +96,40 @@ def to_plain(obj: Any) -> Any:
     if hasattr(obj, "tolist"):
         return obj.tolist()
     return obj
+
+
+_SCALARS = {int: "an integer", float: "a number", bool: "true or false", str: "a string"}
+
+
+def _scalar_type(hint: Any) -> type | None:
+    """``int`` for ``int`` / ``int | None`` (likewise float, bool, str); None otherwise."""
+    if hint in _SCALARS:
+        return hint
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        found = [a for a in typing.get_args(hint) if a in _SCALARS]
+        return found[0] if len(found) == 1 else None
+    return None
+
+
+def check_types(obj: Any, where: str = "") -> None:
+    """Raise :class:`ConfigError` naming the first scalar field of dataclass ``obj`` whose
+    value does not have its declared type (``n="abc"`` for ``n: int``). ints pass for
+    float fields; bools never pass for int or float fields.
+
+    >>> @dataclasses.dataclass
+    ... class C:
+    ...     n: int = 1
+    >>> check_types(C(n="abc"), "gen")  # doctest: +IGNORE_EXCEPTION_DETAIL
+    Traceback (most recent call last):
+    ConfigError: gen.n must be an integer, got 'abc'
+    """
+    hints = typing.get_type_hints(type(obj))
+    for f in dataclasses.fields(obj):
+        want, val = _scalar_type(hints.get(f.name)), getattr(obj, f.name)
+        if want is None or val is None:
+            continue
+        ok = isinstance(val, want) and not (want is not bool and isinstance(val, bool))
+        if want is float and isinstance(val, int) and not isinstance(val, bool):
+            ok = True
+        if not ok:
+            raise ConfigError(f"{where or type(obj).__name__}.{f.name} must be {_SCALARS[want]}, got {val!r}")

@@ -1,4 +1,1 @@
-# @package controller.direct
 description: Scripted open-loop baseline from the noisy calibration, nominal grasp and known receptacle pose.
-controller: direct
-params: {}

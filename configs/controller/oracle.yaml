@@ -1,4 +1,1 @@
-# @package controller.oracle
 description: Ground-truth upper bound and harness check (moves using the true poses, then pushes down).
-controller: oracle
-params: {}

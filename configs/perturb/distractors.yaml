@@ -1,4 +1,3 @@
-# @package perturb.distractors
 description: Distractor objects on the table (EA-CTFVS chaotic scenes).
 effects:
   distractors: {n: 4}

@@ -1,4 +1,3 @@
-# @package perturb.lighting
 description: Seeded lighting randomisation per episode (key-light direction and intensity, ambient, fill).
 effects:
   lighting: {enabled: true}

@@ -1,3 +1,2 @@
-# @package perturb.none
 description: No perturbation.
 effects: {}

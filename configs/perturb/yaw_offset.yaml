@@ -1,4 +1,3 @@
-# @package perturb.yaw_offset
 description: >-
   Receptacle yaw unknown to the robot (EnvConfig.receptacle_yaw; the prior and the start pose
   assume 0), Insert-One Table I uses 0, +-30, +-45 deg; override deg or choices (deg).

@@ -1,29 +1,33 @@
 """Names -> specs: the config groups ``configs/{task,controller,perturb,suite}/*.yaml``.
 
-Group files start with ``# @package <group>.<file name>`` so that Hydra can compose
-several of them side by side (``perturb=[calib_noise,knock]``); the catalog reads the
-same files directly for suites, which reference many at once. Every unknown name raises
-``KeyError`` listing the valid ones and every unknown key a ``ConfigError``.
+Hydra composes ``configs/eval.yaml`` and the chosen suite (so every suite key, its cells
+included, can be overridden on the command line); the cells name tasks, controllers and
+perturbations, and this catalog is the one place that reads those files and builds the
+specs. Every unknown name raises ``KeyError`` listing the valid ones and every unknown key
+a ``ConfigError``.
 
-* task: ``{description, env, max_sim_s, max_wall_s}``. Every registered part pair is also
-  a task of the same name (``env.scene.part``) unless a file overrides it; ``"*"`` in a
-  suite means every part pair.
+* task: ``{description, env, max_sim_s, max_wall_s}`` (defaults: :class:`TaskSpec`). Every
+  registered part pair is also a task of the same name (``env.scene.part``, described by its
+  builder's docstring), so task files exist only where they add something (an alias such as
+  ``default``, limits, part dimensions); ``"*"`` in a suite means every part pair.
 * controller: ``{description, controller (registry name; default the file name), params, env,
   module (imported first, for plug-in controllers)}``.
 * perturb: ``{description, effects: {kind: params}}``; ``"a+b"`` composes; ``none`` is empty.
-* suite: ``{name, description, episodes, cells, tables, pending, perturbations}``; see
-  :func:`Catalog.suite`.
+* suite: :class:`SuiteBody`; see :func:`Catalog.suite`. A suite's ``tasks``, ``controllers``
+  and ``perturbations`` map names to bodies that are deep-merged over the files of those
+  names (or define new names), e.g. ``+suite.tasks.user_mesh.env.scene.part_dims.object_mesh=/p.stl``.
 """
 from __future__ import annotations
 
 import copy
 import itertools
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
 from percept.eval.perturb import validate_effects
-from percept.eval.specs import Cell, ControllerSpec, PerturbSpec, Suite, TableSpec, TaskSpec
-from percept.strict import ConfigError
+from percept.eval.specs import Cell, ControllerSpec, PerturbSpec, Suite, TableSpec, TaskSpec, checkpoint_hashes
+from percept.strict import ConfigError, check_keys, check_types, from_dict, to_plain
 
 CONFIG_ROOT = Path(__file__).resolve().parents[2] / "configs"
 GROUPS = ("task", "controller", "perturb", "suite")
@@ -31,33 +35,48 @@ _KEYS = {
     "task": {"description", "env", "max_sim_s", "max_wall_s"},
     "controller": {"description", "controller", "params", "env", "module"},
     "perturb": {"description", "effects"},
-    "suite": {"name", "description", "episodes", "cells", "tables", "pending", "perturbations"},
 }
 _CELL_KEYS = {"task", "controller", "perturb", "episodes"}
 _TABLE_KEYS = {"title", "rows", "columns", "published", "metric", "split", "row_header", "episodes", "source", "note"}
 _SELECT_KEYS = ("task", "controller", "perturb")
 
 
-def plain(x: Any) -> Any:
-    """OmegaConf containers / tuples -> plain dicts and lists."""
-    try:
-        from omegaconf import DictConfig, ListConfig, OmegaConf
-
-        if isinstance(x, (DictConfig, ListConfig)):
-            return OmegaConf.to_container(x, resolve=True)
-    except ImportError:  # pragma: no cover
-        pass
-    if isinstance(x, Mapping):
-        return {k: plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [plain(v) for v in x]
-    return x
+#: OmegaConf containers / tuples -> plain dicts and lists (kept importable under this name).
+plain = to_plain
 
 
-def check_keys(d: Mapping, valid: set, where: str) -> None:
-    unknown = sorted(set(d) - valid)
-    if unknown:
-        raise ConfigError(f"unknown key(s) {unknown} in {where}; valid keys: {sorted(valid)}")
+@dataclass
+class SuiteBody:
+    """A suite file (or the body Hydra composed). ``episodes``: every cell's count unless the
+    cell sets its own (>= 1). ``cells``: ``{task, controller, perturb, episodes}`` selectors
+    (each value a name or a list: the product is taken). ``tables``: seed tables
+    (:class:`TableSpec`). ``pending``: names later issues add (cells using them are skipped
+    with a note). ``tasks`` / ``controllers`` / ``perturbations``: inline bodies by name."""
+
+    name: str = ""
+    description: str = ""
+    episodes: int = 1
+    cells: list = field(default_factory=list)
+    tables: list = field(default_factory=list)
+    pending: list = field(default_factory=list)
+    tasks: dict = field(default_factory=dict)
+    controllers: dict = field(default_factory=dict)
+    perturbations: dict = field(default_factory=dict)
+
+
+def _deep_merge(a: Mapping, b: Mapping) -> dict:
+    out = copy.deepcopy(dict(a))
+    for k, v in b.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) \
+            else copy.deepcopy(v)
+    return out
+
+
+def _episodes(n: Any, where: str) -> int:
+    """A cell's episode count: an int >= 1, else a ConfigError naming the cell."""
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ConfigError(f"{where}: episodes must be an integer >= 1, got {n!r}")
+    return n
 
 
 def load_yaml(path: Path) -> dict:
@@ -66,27 +85,21 @@ def load_yaml(path: Path) -> dict:
     return plain(OmegaConf.load(path)) or {}
 
 
-def package_header(path: Path) -> str | None:
-    for line in path.read_text().splitlines():
-        if line.startswith("# @package"):
-            return line.split("@package", 1)[1].strip()
-        if line.strip() and not line.startswith("#"):
-            break
-    return None
-
-
 def _as_list(v) -> list:
     return list(v) if isinstance(v, (list, tuple)) else [v]
 
 
 class Catalog:
-    """Resolve names in ``root`` (default: the repository's ``configs/``)."""
+    """Resolve names in ``root`` (default: the repository's ``configs/``). ``tasks``,
+    ``controllers``, ``perturbations``: inline bodies by name, deep-merged over the files."""
 
-    def __init__(self, root: str | Path | None = None, perturbations: Mapping[str, Any] | None = None):
+    def __init__(self, root: str | Path | None = None, perturbations: Mapping[str, Any] | None = None,
+                 tasks: Mapping[str, Any] | None = None, controllers: Mapping[str, Any] | None = None):
         if root is None:
             root = CONFIG_ROOT if CONFIG_ROOT.is_dir() else Path.cwd() / "configs"
         self.root = Path(root)
         self.local_perturb = dict(perturbations or {})
+        self.local = {"task": dict(tasks or {}), "controller": dict(controllers or {})}
 
     # --- listing ---------------------------------------------------------------
     def files(self, group: str) -> dict[str, Path]:
@@ -94,7 +107,7 @@ class Catalog:
         return {p.stem: p for p in sorted(d.glob("*.yaml"))} if d.is_dir() else {}
 
     def names(self, group: str) -> list[str]:
-        names = set(self.files(group))
+        names = set(self.files(group)) | set(self.local.get(group, {}))
         if group == "task":
             names |= set(self.part_names())
         if group == "perturb":
@@ -112,7 +125,7 @@ class Catalog:
         if name not in files:
             raise KeyError(f"unknown {group} {name!r}; valid {group} names: {', '.join(self.names(group))}")
         d = load_yaml(files[name])
-        check_keys(d, _KEYS[group], str(files[name]))
+        check_keys(d, _KEYS[group] if group in _KEYS else [f.name for f in fields(SuiteBody)], str(files[name]))
         return d
 
     # --- resolution ---------------------------------------------------------------
@@ -121,25 +134,31 @@ class Catalog:
             if name in self.files("task"):
                 values = self.raw("task", name)
             elif name in self.part_names():
-                values = {"description": f"part pair {name}, defaults", "env": {"scene": {"part": name}}}
-            else:
+                values = {"description": _part_description(name), "env": {"scene": {"part": name}}}
+            elif name not in self.local["task"]:
                 raise KeyError(f"unknown task {name!r}; valid task names: {', '.join(self.names('task'))}")
-        values = plain(values)
+            else:
+                values = {}
+            values = _deep_merge(values, to_plain(self.local["task"].get(name) or {}))
+        values = to_plain(values)
         check_keys(values, _KEYS["task"], f"task {name}")
-        env = values.get("env") or {}
         from percept.sim.config import env_config_from_dict
 
-        env_config_from_dict(env)  # unknown keys fail here, naming the key
-        return TaskSpec(name, env, float(values.get("max_sim_s", 30.0)), float(values.get("max_wall_s", 300.0)),
-                        values.get("description", ""))
+        env_config_from_dict(values.get("env") or {})  # unknown keys fail here, naming the key
+        spec = from_dict(TaskSpec, {**values, "name": name, "env": values.get("env") or {}}, f"task {name}")
+        check_types(spec, f"task {name}")
+        spec.max_sim_s, spec.max_wall_s = float(spec.max_sim_s), float(spec.max_wall_s)
+        if not (spec.max_sim_s > 0 and spec.max_wall_s > 0):
+            raise ConfigError(f"task {name}: max_sim_s and max_wall_s must be > 0")
+        return spec
 
     def controller(self, name: str, values: Mapping | None = None) -> ControllerSpec:
         from percept.control import controller_class
-        from percept.strict import from_dict
 
         if values is None:
             values = self.raw("controller", name) if name in self.files("controller") else {"controller": name}
-        values = plain(values)
+            values = _deep_merge(values, to_plain(self.local["controller"].get(name) or {}))
+        values = to_plain(values)
         check_keys(values, _KEYS["controller"], f"controller {name}")
         kind = values.get("controller") or name
         if values.get("module"):
@@ -152,9 +171,13 @@ class Catalog:
             raise KeyError(f"unknown controller {name!r}; valid controller names: "
                            f"{', '.join(sorted(set(self.names('controller')) | set(_registered())))}") from None
         params = values.get("params") or {}
-        from_dict(cls.Config, params, f"controller.{name}.params")
+        config = from_dict(cls.Config, params, f"controller.{name}.params")
+        try:
+            checkpoints = checkpoint_hashes(config, f"controller {name}")
+        except FileNotFoundError as exc:
+            raise ConfigError(str(exc)) from None
         return ControllerSpec(name, kind, params, values.get("env") or {}, values.get("description", ""),
-                              values.get("module") or "")
+                              values.get("module") or "", checkpoints)
 
     def perturb(self, label: str | list, values: Mapping | None = None) -> PerturbSpec:
         """``label``: a name, ``a+b`` or a list of names; ``values``: an inline body for one name."""
@@ -163,13 +186,13 @@ class Catalog:
         effects = []
         for p in parts:
             if values is not None and len(parts) == 1:
-                body = plain(values)
-            elif p in self.local_perturb:
-                body = plain(self.local_perturb[p])
+                body = to_plain(values)
+            elif p in self.files("perturb") or p in self.local_perturb:
+                body = self.raw("perturb", p) if p in self.files("perturb") else {}
+                body = _deep_merge(body, to_plain(self.local_perturb.get(p) or {}))
             else:
-                body = self.raw("perturb", p) if p in self.files("perturb") else None
-                if body is None:
-                    raise KeyError(f"unknown perturbation {p!r}; valid perturbation names: {', '.join(self.names('perturb'))}")
+                raise KeyError(f"unknown perturbation {p!r} in {label!r}; valid perturbation names: "
+                               f"{', '.join(self.names('perturb'))}")
             check_keys(body, _KEYS["perturb"], f"perturb {p}")
             effects += [[k, dict(v or {})] for k, v in (body.get("effects") or {}).items()]
         name = "+".join(parts) or "none"
@@ -178,22 +201,29 @@ class Catalog:
 
     # --- suites --------------------------------------------------------------------
     def suite(self, spec: str | Mapping, episodes: int | None = None) -> Suite:
-        """Resolve a suite (a name or its body). Cells come from ``cells`` (each value a name
-        or a list: the product is taken) and from every table entry. Names listed in
-        ``pending`` (controllers, tasks or perturbations that later issues add) are skipped
-        with a note; any other unknown name is an error. ``episodes`` overrides all counts."""
-        body = self.raw("suite", spec) if isinstance(spec, str) else plain(spec)
-        check_keys(body, _KEYS["suite"], f"suite {body.get('name', spec)}")
-        name = body.get("name") or (spec if isinstance(spec, str) else "suite")
-        cat = Catalog(self.root, {**self.local_perturb, **(body.get("perturbations") or {})})
-        pending = set(body.get("pending") or [])
-        default_n = int(body.get("episodes", 1))
-        wanted: list[tuple[dict, int]] = []
-        for i, c in enumerate(body.get("cells") or []):
-            check_keys(c, _CELL_KEYS, f"suite {name} cells[{i}]")
-            wanted.append((c, int(c.get("episodes", default_n))))
+        """Resolve a suite (a name or its body, :class:`SuiteBody`). Cells come from ``cells``
+        (each value a name or a list: the product is taken) and from every table entry.
+        Names listed in ``pending`` (controllers, tasks or perturbations that later issues
+        add) are skipped with a note; any other unknown name is an error. ``episodes``
+        overrides all counts. A cell or suite with fewer than one episode is an error naming
+        it, and so is a suite without cells."""
+        raw = self.raw("suite", spec) if isinstance(spec, str) else to_plain(spec)
+        label = raw.get("name") or (spec if isinstance(spec, str) else "suite")
+        body = from_dict(SuiteBody, raw, f"suite {label}")
+        name = body.name or label
+        _episodes(body.episodes, f"suite {name}")
+        if episodes is not None:
+            _episodes(episodes, f"suite {name} (episodes override)")
+        cat = Catalog(self.root, {**self.local_perturb, **body.perturbations},
+                      {**self.local["task"], **body.tasks}, {**self.local["controller"], **body.controllers})
+        pending = set(body.pending)
+        wanted: list[tuple[dict, int, str]] = []
+        for i, c in enumerate(body.cells):
+            where = f"suite {name} cells[{i}]"
+            check_keys(c, _CELL_KEYS, where)
+            wanted.append((c, _episodes(c.get("episodes", body.episodes), where), where))
         tables = []
-        for i, t in enumerate(body.get("tables") or []):
+        for i, t in enumerate(body.tables):
             check_keys(t, _TABLE_KEYS, f"suite {name} tables[{i}]")
             table = TableSpec(**t)
             if table.metric not in ("count", "rate", "median_sim_s"):
@@ -202,14 +232,15 @@ class Catalog:
             for sel, n in table_selectors(table, with_episodes=True):
                 wild = any("*" in _as_list(sel.get(k, "")) for k in ("controller", "perturb"))
                 if "task" in sel and "controller" in sel and not wild:
-                    wanted.append((sel, int(n or table.episodes or default_n)))
+                    where = f"suite {name} table {table.title!r}"
+                    wanted.append((sel, _episodes(n or table.episodes or body.episodes, where), where))
         cells: dict[tuple, Cell] = {}
         skipped = []
-        for c, n in wanted:
+        for c, n, where in wanted:
             for task, ctrl, pert in itertools.product(*(_as_list(c.get(k, "none" if k == "perturb" else None))
                                                          for k in _SELECT_KEYS)):
                 if task is None or ctrl is None:
-                    raise ConfigError(f"suite {name}: a cell needs task and controller, got {c}")
+                    raise ConfigError(f"{where}: a cell needs task and controller, got {c}")
                 tasks = cat.part_names() if task == "*" else [task]
                 for tname in tasks:
                     missing = cat._missing(tname, ctrl, pert)
@@ -222,16 +253,20 @@ class Catalog:
                         cells[cell.key].episodes = max(cells[cell.key].episodes, cell.episodes)
                     else:
                         cells[cell.key] = cell
-        return Suite(name, list(cells.values()), tables, body.get("description", ""), sorted(set(skipped)))
+        if not cells and not skipped:
+            raise ConfigError(f"suite {name} has no cells")
+        return Suite(name, list(cells.values()), tables, body.description, sorted(set(skipped)))
 
     def _missing(self, task: str, ctrl: str, pert: str) -> set[str]:
         out = set()
         if task not in self.names("task"):
             out.add(task)
-        if ctrl not in self.files("controller") and ctrl not in _registered():
+        local = self.local["controller"]
+        if ctrl not in self.files("controller") and ctrl not in local and ctrl not in _registered():
             out.add(ctrl)
-        elif ctrl in self.files("controller"):
-            body = self.raw("controller", ctrl)
+        elif ctrl in self.files("controller") or ctrl in local:
+            body = self.raw("controller", ctrl) if ctrl in self.files("controller") else {}
+            body = _deep_merge(body, to_plain(local.get(ctrl) or {}))
             kind = body.get("controller") or ctrl
             if body.get("module"):
                 import importlib
@@ -246,6 +281,14 @@ class Catalog:
             if p.strip() and p.strip() not in self.names("perturb"):
                 out.add(p.strip())
         return out
+
+
+def _part_description(name: str) -> str:
+    """The first line of the part builder's docstring (what a task file would repeat)."""
+    from percept.sim.parts import PART_BUILDERS
+
+    doc = (PART_BUILDERS[name].__doc__ or "").strip().splitlines()
+    return f"{doc[0] if doc else 'part pair ' + name} Grasped in hand above the opening."
 
 
 def _registered() -> list[str]:

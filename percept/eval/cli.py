@@ -1,12 +1,8 @@
 """``evaluate(cfg)``: the plain function behind ``eval.py`` (a DictConfig or a dict).
 
-Keys (configs/eval.yaml): ``suite`` (a suite body as composed by Hydra, or a name),
-``task`` / ``controller`` / ``perturb`` (if any is set: one ad-hoc cell instead of the
-suite; Hydra composes them as ``{name: body}``, a plain string also works), ``episodes``
-(override every cell's count), ``jobs`` (None: all cores), ``seed``, ``videos``
-(episodes filmed), ``out`` (None: ``outputs/eval/<suite>``, stable so that a rerun
-resumes), ``shard`` (``"i/n"``), ``fresh`` (discard earlier results), ``progress``,
-``config_root`` (None: the repository's ``configs/``).
+Keys: :class:`percept.eval.config.EvalConfig` (``configs/eval.yaml`` lists them). A suite's
+cells are changed like any key (``suite.cells.0.perturb=[none]``); ``suite=adhoc`` with
+``cell.task`` / ``cell.controller`` / ``cell.perturb`` / ``cell.episodes`` runs one cell.
 
 A task that cannot be built (a missing or corrupt mesh, an invalid dimension or env key)
 raises :class:`TaskBuildError` before any episode runs, and so does a run in which every
@@ -22,8 +18,15 @@ import time
 from pathlib import Path
 from typing import Any, Mapping
 
-from percept.eval.catalog import Catalog, check_keys, plain
-from percept.eval.specs import Cell, Suite
+from percept.eval.catalog import Catalog
+from percept.eval.config import EvalConfig, eval_config_from_dict
+from percept.eval.results import write_json
+from percept.eval.specs import Suite
+from percept.strict import ConfigError, to_plain
+from percept.util.io import write_text_atomic
+from percept.util.shard import shard_label
+
+ADHOC = "adhoc"  # the suite whose one cell ``cell.*`` sets
 
 
 class TaskBuildError(RuntimeError):
@@ -68,75 +71,57 @@ def check_setups(suite: Suite, records: list[dict]) -> None:
                                  f"{' '.join(str(recs[0]['failure']).split())}")
 
 
-KEYS = {"suite", "task", "controller", "perturb", "episodes", "jobs", "seed", "videos", "out", "shard",
-        "fresh", "progress", "config_root"}
-
-
-def _single(group: str, value: Any) -> tuple[str, dict | None]:
-    """Hydra gives ``{name: body}``; Python callers may pass a name."""
-    if isinstance(value, str):
-        return value, None
-    if isinstance(value, Mapping) and len(value) == 1:
-        (name, body), = value.items()
-        return str(name), body
-    raise ValueError(f"{group} must be one name, got {value!r}")
-
-
-def resolve_suite(cfg: Mapping[str, Any], catalog: Catalog) -> Suite:
-    episodes = cfg.get("episodes")
-    if any(cfg.get(k) for k in ("task", "controller", "perturb")):
-        tname, tbody = _single("task", cfg.get("task") or "default")
-        cname, cbody = _single("controller", cfg.get("controller") or "oracle")
-        p = cfg.get("perturb") or "none"
-        if isinstance(p, Mapping):
-            names = list(p)
-            cat = Catalog(catalog.root, {**catalog.local_perturb, **p})
-            pert = cat.perturb(names)
-        else:
-            pert = catalog.perturb(p)
-        cell = Cell(catalog.task(tname, tbody), catalog.controller(cname, cbody), pert, int(episodes or 1))
-        return Suite("adhoc", [cell], [], f"{tname} x {cname} x {pert.name}")
-    spec = cfg.get("suite") or "default"
-    return catalog.suite(spec, episodes=episodes)
+def resolve_suite(cfg: EvalConfig | Mapping[str, Any], catalog: Catalog) -> Suite:
+    """The suite ``cfg`` selects, with ``cfg.cell`` filled into the one cell of ``suite=adhoc``
+    (a list of perturbations there composes: ``[a, b]`` is the cell ``a+b``)."""
+    if not isinstance(cfg, EvalConfig):
+        cfg = eval_config_from_dict(cfg)
+    body = catalog.raw("suite", cfg.suite) if isinstance(cfg.suite, str) else to_plain(cfg.suite)
+    name = body.get("name") or (cfg.suite if isinstance(cfg.suite, str) else "suite")
+    if cfg.cell:
+        if name != ADHOC:
+            raise ConfigError(f"cell.{sorted(cfg.cell)[0]} is set but suite={name}: cell.* picks the one cell of "
+                              f"suite={ADHOC}; change suite {name}'s cells with suite.cells.<i>.<key>=...")
+        cell = dict((body.get("cells") or [{}])[0])
+        for k, v in cfg.cell.items():
+            cell[k] = "+".join(str(x) for x in v) if k == "perturb" and isinstance(v, list) else v
+        body = {**body, "cells": [cell]}
+    return catalog.suite(body, episodes=cfg.episodes)
 
 
 def default_out(suite: Suite, shard: str | None) -> Path:
     root = Path("outputs") / "eval" / suite.name
-    if suite.name == "adhoc":
+    if suite.name == ADHOC:
         root = root / "_".join(suite.cells[0].key).replace("+", "-")
-    if shard:
-        i, n = str(shard).split("/")
-        root = root / f"shard-{i}of{n}"
-    return root
+    label = shard_label(shard)
+    return root / label if label else root
 
 
-def evaluate(cfg: Mapping[str, Any], config_root: str | Path | None = None) -> dict:
+def evaluate(cfg: EvalConfig | Mapping[str, Any], config_root: str | Path | None = None) -> dict:
     """Run the configured suite; write results.jsonl, summary.json, report.md, config.yaml and
-    suite.json into the output folder; print the tables; return the summary. ``config_root``:
+    suite.json into the output folder; print the tables; return the summary. ``cfg``: an
+    :class:`EvalConfig` or a mapping for :func:`eval_config_from_dict`; ``config_root``:
     where the config groups live when ``cfg.config_root`` is unset (eval.py passes its own)."""
     from percept.eval.report import write_report
-    from percept.eval.results import summarize, write_json
+    from percept.eval.results import summarize
     from percept.eval.runner import run_suite
 
-    cfg = plain(cfg)
-    check_keys(cfg, KEYS, "eval config")
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    catalog = Catalog(cfg.get("config_root") or config_root)
+    if not isinstance(cfg, EvalConfig):
+        cfg = eval_config_from_dict(cfg)
+    catalog = Catalog(cfg.config_root or config_root)
     suite = resolve_suite(cfg, catalog)
     check_tasks(suite)
-    out = Path(cfg.get("out") or default_out(suite, cfg.get("shard")))
+    out = Path(cfg.out or default_out(suite, cfg.shard))
     out.mkdir(parents=True, exist_ok=True)
     _write_config(out, cfg, suite)
     t0 = time.perf_counter()
-    records = run_suite(suite, out, jobs=cfg.get("jobs"), seed=int(cfg.get("seed") or 0),
-                        videos=int(cfg.get("videos") or 0), progress=bool(cfg.get("progress", True)),
-                        shard=cfg.get("shard"), fresh=bool(cfg.get("fresh", False)))
+    records = run_suite(suite, out, jobs=cfg.jobs, seed=cfg.seed, videos=cfg.videos, progress=cfg.progress,
+                        shard=cfg.shard, fresh=cfg.fresh)
     wall = time.perf_counter() - t0
     cells = summarize(records, [c.key for c in suite.cells])
     meta = {"suite": suite.name, "description": suite.description, "out": str(out),
             "created": _dt.datetime.now().isoformat(timespec="seconds"), "wall_time_s": round(wall, 2),
-            "jobs": cfg.get("jobs") or os.cpu_count(), "seed": int(cfg.get("seed") or 0),
-            "shard": cfg.get("shard"), "episodes": len(records)}
+            "jobs": cfg.jobs or os.cpu_count(), "seed": cfg.seed, "shard": cfg.shard, "episodes": len(records)}
     text, tables = write_report(out, suite.name, cells, records, suite.tables, meta, suite.skipped)
     summary = {**meta, "cells": cells, "tables": tables, "skipped": suite.skipped}
     write_json(out / "summary.json", summary)
@@ -146,16 +131,9 @@ def evaluate(cfg: Mapping[str, Any], config_root: str | Path | None = None) -> d
     return summary
 
 
-def _write_config(out: Path, cfg: dict, suite: Suite) -> None:
-    from percept.eval.results import write_json
+def _write_config(out: Path, cfg: EvalConfig, suite: Suite) -> None:
+    """The resolved config (every default filled in) and the suite it selected."""
+    from omegaconf import OmegaConf
 
-    try:
-        from omegaconf import OmegaConf
-
-        text = OmegaConf.to_yaml(OmegaConf.create(cfg))
-    except Exception:  # noqa: BLE001
-        text = json.dumps(cfg, indent=2, default=str)
-    tmp = out / "config.yaml.tmp"
-    tmp.write_text(text)
-    os.replace(tmp, out / "config.yaml")
+    write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(to_plain(cfg))))
     write_json(out / "suite.json", suite.to_plain())

@@ -14,8 +14,9 @@ import json
 from pathlib import Path
 
 from percept.eval.report import write_report
-from percept.eval.results import append_record, read_records, record_key, summarize, write_json
+from percept.eval.results import read_records, record_key, record_line, summarize, write_json
 from percept.eval.specs import Suite
+from percept.util.io import write_text_atomic
 
 
 def merge(dirs: list[str | Path], out: str | Path) -> dict:
@@ -32,11 +33,7 @@ def merge(dirs: list[str | Path], out: str | Path) -> dict:
         if suite is None and (d / "suite.json").exists():
             suite = Suite.from_plain(json.loads((d / "suite.json").read_text()))
     recs = sorted(records.values(), key=lambda r: (r["task"], r["controller"], r["perturbation"], r["episode"]))
-    tmp = out / "results.jsonl.tmp"
-    with open(tmp, "w") as fh:
-        for r in recs:
-            append_record(fh, r)
-    tmp.replace(out / "results.jsonl")
+    write_text_atomic(out / "results.jsonl", "".join(record_line(r) for r in recs))
     order = [c.key for c in suite.cells] if suite else None
     if suite is not None:
         fps = {c.fingerprint for c in suite.cells}

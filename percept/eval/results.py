@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections import Counter
 from pathlib import Path
 from typing import Iterable
+
+from percept.util.io import write_json_atomic, write_text_atomic
 
 Z95 = 1.959963984540054
 
@@ -72,14 +73,17 @@ def read_records(path: str | Path, repair: bool = False) -> list[dict]:
                 raise ValueError(f"{path}: corrupt record on line {i + 1}") from None
             bad = True
     if bad and repair:
-        tmp = path.with_suffix(".jsonl.tmp")
-        tmp.write_text("".join(json.dumps(r) + "\n" for r in out))
-        os.replace(tmp, path)
+        write_text_atomic(path, "".join(record_line(r) for r in out))
     return out
 
 
+def record_line(rec: dict) -> str:
+    """One record as a results.jsonl line."""
+    return json.dumps(rec, default=_json_default) + "\n"
+
+
 def append_record(fh, rec: dict) -> None:
-    fh.write(json.dumps(rec, default=_json_default) + "\n")
+    fh.write(record_line(rec))
     fh.flush()
 
 
@@ -146,7 +150,5 @@ def summarize(records: Iterable[dict], order: list[tuple] | None = None) -> list
 
 
 def write_json(path: str | Path, obj) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=_json_default) + "\n")
-    os.replace(tmp, path)
+    """``obj`` as indented JSON, written atomically (numpy values converted)."""
+    write_json_atomic(path, obj, default=_json_default, indent=2)

@@ -3,8 +3,9 @@
 :func:`run_episode` runs one seeded episode of a controller on a task under a
 perturbation and returns a plain record; every failure (setup error, diverged physics,
 a controller that raises, time limits) becomes a record with a reason instead of an
-exception. :func:`run_suite` runs a suite's episodes on a process pool ('spawn': EGL
-contexts do not survive fork), appends records to ``results.jsonl`` as they finish and
+exception. :func:`run_suite` runs a suite's episodes on a process pool
+(:mod:`percept.util.pool`: 'spawn', since EGL contexts do not survive fork; the workers die
+with the parent), appends records to ``results.jsonl`` as they finish and
 skips episodes already recorded with the same cell fingerprint.
 
 Seeds: episode ``i`` of task ``t`` gets ``episode_seed(seed, t, i)`` whatever the
@@ -15,7 +16,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import multiprocessing as mp
 import os
 import time
 import zlib
@@ -25,6 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from percept.eval.specs import Cell, ControllerSpec, PerturbSpec, Suite, TaskSpec
+from percept.util.pool import imap_unordered
+from percept.util.progress import progress as progress_bar
+from percept.util.shard import parse_shard
 
 WALL_FIELDS = ("wall_time_s", "video")  # fields that legitimately differ between identical runs
 
@@ -265,6 +268,8 @@ def suite_jobs(suite: Suite, seed: int = 0, videos: int = 0, video_dir: str | Pa
     """All episodes of ``suite`` in a fixed order; episode 0 of the first ``videos`` cells is filmed."""
     jobs = []
     for ci, cell in enumerate(suite.cells):
+        if isinstance(cell.episodes, bool) or not isinstance(cell.episodes, int) or cell.episodes < 1:
+            raise ValueError(f"cell {' x '.join(cell.key)}: episodes must be an integer >= 1, got {cell.episodes!r}")
         fp = cell.fingerprint
         for i in range(cell.episodes):
             vp = None
@@ -273,22 +278,6 @@ def suite_jobs(suite: Suite, seed: int = 0, videos: int = 0, video_dir: str | Pa
             jobs.append(EpisodeJob(cell.task, cell.controller, cell.perturb, i,
                                    episode_seed(seed, cell.task.name, i), fp, vp))
     return jobs
-
-
-def parse_shard(shard: str | None) -> tuple[int, int]:
-    if shard in (None, "", "0/1"):
-        return 0, 1
-    try:
-        i, n = (int(x) for x in str(shard).split("/"))
-    except ValueError:
-        raise ValueError(f"shard must look like 'i/n' (e.g. 0/2), got {shard!r}") from None
-    if not (n >= 1 and 0 <= i < n):
-        raise ValueError(f"shard {shard!r}: need 0 <= i < n")
-    return i, n
-
-
-def _init_worker() -> None:
-    os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def run_suite(suite: Suite, out_dir: str | Path, jobs: int | None = None, seed: int = 0, videos: int = 0,
@@ -310,48 +299,22 @@ def run_suite(suite: Suite, out_dir: str | Path, jobs: int | None = None, seed: 
     todo = [j for j in all_jobs if (j.fingerprint, j.episode) not in done]
     new: list[dict] = []
     n_jobs = min(jobs or os.cpu_count() or 1, max(1, len(todo)))
-    bar = _progress(len(all_jobs), len(all_jobs) - len(todo), progress, suite.name)
+    bar = progress_bar(len(all_jobs), f"eval {suite.name}", unit="ep", enabled=progress,
+                       initial=len(all_jobs) - len(todo))
     with open(path, "a") as fh:
         for rec in _execute(todo, n_jobs):
             append_record(fh, rec)
             new.append(rec)
-            if bar is not None:
-                bar.update(1)
-                ok = sum(r["success"] for r in new)
-                bar.set_postfix_str(f"{ok}/{len(new)} ok, last {rec['controller']}@{rec['task']}", refresh=False)
-    if bar is not None:
-        bar.close()
+            bar.update(1)
+            ok = sum(r["success"] for r in new)
+            bar.set_postfix_str(f"{ok}/{len(new)} ok, last {rec['controller']}@{rec['task']}", refresh=False)
+    bar.close()
     keys = {(j.fingerprint, j.episode) for j in all_jobs}
     latest = {record_key(r): r for r in existing + new if record_key(r) in keys}
     return list(latest.values())
 
 
-def _progress(total: int, initial: int, enabled: bool, name: str):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=initial, desc=f"eval {name}", unit="ep", dynamic_ncols=True,
-                mininterval=0.5)
-
-
 def _execute(todo: list[EpisodeJob], n_jobs: int):
-    if not todo:
-        return
-    if n_jobs <= 1:
-        for j in todo:
-            yield run_episode(j)
-        return
-    saved = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MUJOCO_GL")}
-    os.environ.update({"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    try:
-        ctx = mp.get_context("spawn")
-        with ctx.Pool(n_jobs, initializer=_init_worker) as pool:
-            yield from pool.imap_unordered(run_episode, todo, chunksize=1)
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    """Records of ``todo`` as they finish, on ``n_jobs`` spawned workers that die with this
+    process (in this process when ``n_jobs`` is 1)."""
+    yield from imap_unordered(run_episode, todo, n_jobs)

@@ -29,7 +29,9 @@ class ControllerSpec:
     """``name``: label used in results (the config file name); ``kind``: registry name
     (:func:`percept.control.controller_names`); ``params``: its Config fields; ``env``:
     EnvConfig overrides the controller needs (e.g. ``obs_cameras``); ``module``: a module to
-    import first (it registers ``kind``; for controllers outside ``percept.control``)."""
+    import first (it registers ``kind``; for controllers outside ``percept.control``).
+    ``checkpoints``: ``{param: sha256}`` of every file the controller loads (see
+    :func:`checkpoint_hashes`), so a retrained model gives a new cell fingerprint."""
 
     name: str
     kind: str
@@ -37,6 +39,42 @@ class ControllerSpec:
     env: dict = field(default_factory=dict)
     description: str = ""
     module: str = ""
+    checkpoints: dict = field(default_factory=dict)
+
+
+def checkpoint_names(config_cls: type) -> list[str]:
+    """The fields of a controller's Config that are checkpoint paths: those it declares in
+    the class attribute ``checkpoint_params`` and every field whose name ends in ``checkpoint``."""
+    import dataclasses
+
+    names = [f.name for f in dataclasses.fields(config_cls)]
+    declared = list(getattr(config_cls, "checkpoint_params", ()))
+    unknown = [n for n in declared if n not in names]
+    if unknown:
+        raise ValueError(f"{config_cls.__name__}.checkpoint_params names {unknown}, not fields of the config")
+    return sorted(set(declared) | {n for n in names if n.endswith("checkpoint")})
+
+
+def checkpoint_hashes(config, where: str = "controller") -> dict[str, str]:
+    """``{param: sha256 of the file}`` for every checkpoint path set in ``config`` (a
+    controller Config instance; unset = None or ""). A missing file is a
+    ``FileNotFoundError`` naming the param and the path."""
+    from pathlib import Path
+
+    out = {}
+    for name in checkpoint_names(type(config)):
+        path = getattr(config, name)
+        if path in (None, ""):
+            continue
+        p = Path(str(path)).expanduser()
+        if not p.is_file():
+            raise FileNotFoundError(f"{where}.params.{name}: checkpoint file {str(p)!r} does not exist")
+        h = hashlib.sha256()
+        with open(p, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        out[name] = h.hexdigest()
+    return out
 
 
 @dataclass
@@ -61,12 +99,14 @@ class Cell:
 
     @property
     def fingerprint(self) -> str:
-        """Hash of everything that defines the cell's episodes (not the episode count): a
-        record is reused on a rerun only if its fingerprint matches."""
+        """Hash of everything that defines the cell's episodes (not the episode count),
+        including the sha256 of every checkpoint file its controller loads: a record is
+        reused on a rerun only if its fingerprint matches."""
         payload = {
             "task": [self.task.env, self.task.max_sim_s],
             "controller": [self.controller.kind, self.controller.params, self.controller.env,
                            self.controller.module],
+            "checkpoints": self.controller.checkpoints,
             "perturb": self.perturb.effects,
             "labels": list(self.key),
         }

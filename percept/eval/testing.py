@@ -11,7 +11,9 @@ Import this module (``ControllerSpec.module = "percept.eval.testing"``) to regis
   new seated pose where the part is held, a wider clearance, a wrench overlay and softer
   gains in the impedance), then holds still like
   ``faulty`` with ``raise_at = 0``; ``VandalController.log`` keeps (knowledge, whether the
-  in-place write raised) per instance so a test can check none of it reached the env.
+  in-place write raised) per instance so a test can check none of it reached the env;
+* ``loader``: reads the checkpoint file ``weights`` (declared in ``checkpoint_params``) and
+  holds still, for the fingerprint-includes-checkpoints test.
 """
 from __future__ import annotations
 
@@ -107,4 +109,35 @@ class VandalController:
         return a
 
 
-__all__ = ["DirectConfig", "FaultyController", "SpyController", "VandalController"]
+@dataclass
+class LoaderConfig:
+    """``weights``: a checkpoint path, declared in ``checkpoint_params`` (as a learned
+    controller would); ``steps``: hold this many steps, then report done."""
+
+    checkpoint_params = ("weights",)
+    weights: str | None = None
+    steps: int = 3
+
+
+@register_controller("loader")
+class LoaderController:
+    """Reads its checkpoint file at construction (like a learned controller), then holds still."""
+
+    requires_oracle = False
+    Config = LoaderConfig
+
+    def __init__(self, knowledge: TaskKnowledge, cfg: LoaderConfig):
+        self.cfg, self.n = cfg, 0
+        self.weights = open(cfg.weights, "rb").read() if cfg.weights else b""
+
+    def reset(self, obs: Observation) -> None:
+        self.n = 0
+
+    def act(self, obs: Observation) -> Action:
+        self.n += 1
+        a = hold(obs)
+        a.done = self.n >= self.cfg.steps
+        return a
+
+
+__all__ = ["DirectConfig", "FaultyController", "LoaderController", "SpyController", "VandalController"]

@@ -2,10 +2,11 @@
 to the controller), written as mp4 (imageio-ffmpeg) or, failing that, as a gif."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
+
+from percept.util.io import write_file_atomic
 
 
 class EpisodeRecorder:
@@ -44,13 +45,10 @@ def write_video(path: str | Path, frames: list[np.ndarray], fps: float) -> str:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
-        tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-        imageio.mimwrite(tmp, frames, fps=fps, codec="libx264", macro_block_size=8)
-        os.replace(tmp, path)
+        write_file_atomic(path, lambda tmp: imageio.mimwrite(tmp, frames, fps=fps, codec="libx264",
+                                                              macro_block_size=8))
         return str(path)
     except Exception:  # noqa: BLE001 - no ffmpeg: gif fallback
         gif = path.with_suffix(".gif")
-        tmp = gif.with_name(gif.stem + ".tmp.gif")
-        imageio.mimwrite(tmp, frames, duration=1.0 / fps, loop=0)
-        os.replace(tmp, gif)
+        write_file_atomic(gif, lambda tmp: imageio.mimwrite(tmp, frames, duration=1.0 / fps, loop=0))
         return str(gif)

@@ -1,7 +1,7 @@
 """Config groups: names resolve, unknown names list the valid ones, unknown keys fail."""
 import pytest
 
-from percept.eval.catalog import CONFIG_ROOT, GROUPS, Catalog, package_header
+from percept.eval.catalog import CONFIG_ROOT, GROUPS, Catalog
 from percept.strict import ConfigError
 from percept.sim.parts import part_names
 
@@ -11,12 +11,27 @@ def cat():
     return Catalog()
 
 
-def test_group_files_are_packaged_under_their_name(cat):
+def test_group_files_load_and_suites_are_named_after_their_file(cat):
     for group in ("task", "controller", "perturb"):
-        for name, path in cat.files(group).items():
-            assert package_header(path) == f"{group}.{name}", path
+        for name in cat.files(group):
+            cat.raw(group, name)  # unknown keys would raise
     for name in cat.files("suite"):
         assert cat.raw("suite", name).get("name") == name
+
+
+def test_task_files_only_where_they_add_something(cat, tmp_path):
+    """A task file named after a part pair must change the env or the limits the catalog builds
+    for that pair anyway (an alias such as ``default`` adds its name)."""
+    from percept.sim.config import env_config_from_dict
+    from percept.strict import to_plain
+
+    bare = Catalog(tmp_path)  # no files: every task is built from its part
+    for name, path in cat.files("task").items():
+        if name not in part_names():
+            continue
+        a, b = cat.task(name), bare.task(name)
+        assert (to_plain(env_config_from_dict(a.env)), a.max_sim_s, a.max_wall_s) != \
+            (to_plain(env_config_from_dict(b.env)), b.max_sim_s, b.max_wall_s), path
 
 
 def test_every_part_pair_is_a_task(cat):
