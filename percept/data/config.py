@@ -5,8 +5,11 @@
 listing the valid ones. ``dataset.kind`` picks the kind's config class.
 
 >>> cfg = generate_config_from_dict({"dataset": {"kind": "pose_pairs", "parts": ["square_peg_square_hole"]}, "n": 8})
->>> cfg.kind, cfg.n, cfg.dataset.trans_range
-('pose_pairs', 8, (0.005, 0.005, 0.01))
+>>> cfg.kind, cfg.n, cfg.dataset.trans_range, cfg.out, cfg.shard
+('pose_pairs', 8, (0.005, 0.005, 0.01), 'datasets/pose_pairs', '0/1')
+>>> generate_config_from_dict({"dataset": {"kind": "pose_pairs"}, "n": "abc"})  # doctest: +IGNORE_EXCEPTION_DETAIL
+Traceback (most recent call last):
+ConfigError: generate config.n must be an integer, got 'abc'
 """
 from __future__ import annotations
 
@@ -21,14 +24,18 @@ from percept.data.format import SCHEMA_VERSION
 from percept.data.obb_keypoints import ObbKeypointsConfig, ObbKeypointsGenerator
 from percept.data.pose_pairs import PosePairsConfig, PosePairsGenerator
 from percept.data.ring_seg import RingSegConfig, RingSegGenerator
-from percept.strict import ConfigError, from_dict, to_plain
+from percept.strict import ConfigError, check_types, from_dict, to_plain
+from percept.util.registry import Registry
+from percept.util.shard import parse_shard
 
 #: kind -> (config class, generator class)
-KINDS: dict[str, tuple[type, type]] = {
-    "ring_seg": (RingSegConfig, RingSegGenerator),
-    "obb_keypoints": (ObbKeypointsConfig, ObbKeypointsGenerator),
-    "pose_pairs": (PosePairsConfig, PosePairsGenerator),
-}
+KINDS: Registry[tuple[type, type]] = Registry("dataset kind")
+KINDS.add("ring_seg", (RingSegConfig, RingSegGenerator))
+KINDS.add("obb_keypoints", (ObbKeypointsConfig, ObbKeypointsGenerator))
+KINDS.add("pose_pairs", (PosePairsConfig, PosePairsGenerator))
+
+#: Keys of earlier versions, with what replaced them (named in the error).
+_RENAMED = {"shard_index": "shard=i/n", "num_shards": "shard=i/n"}
 
 
 @dataclass
@@ -37,10 +44,11 @@ class GenerateConfig:
 
     kind / dataset: the dataset kind and its config. n: number of samples. seed: dataset
     seed (shard s uses ``np.random.default_rng([seed, s])``). shard_size: samples per shard
-    (the last shard may hold fewer). out: dataset folder. compress: deflate the shards
-    (smaller, slower to write, no memory-mapped reads). shard_index / num_shards: this
-    process makes the shards s with ``s % num_shards == shard_index`` (for multirun /
-    cluster fan-out). jobs: local worker processes. progress: show a progress bar.
+    (the last shard may hold fewer). out: dataset folder (None: ``datasets/<dataset.name>``,
+    or ``datasets/<kind>`` without a name). compress: deflate the shards (smaller, slower to
+    write, no memory-mapped reads). shard: ``"i/n"``: this process makes the shards s with
+    ``s % n == i`` (for multirun / cluster fan-out; the same syntax as ``eval.py``). jobs:
+    local worker processes. progress: show a progress bar.
     """
 
     kind: str
@@ -48,20 +56,32 @@ class GenerateConfig:
     n: int = 1000
     seed: int = 0
     shard_size: int = 100
-    out: str = "datasets/obb_keypoints"
+    out: str | None = None
     compress: bool = False
-    shard_index: int = 0
-    num_shards: int = 1
+    shard: str = "0/1"
     jobs: int = 1
     progress: bool = True
 
     def __post_init__(self) -> None:
+        check_types(self, "generate config")
         if self.n < 1 or self.shard_size < 1:
             raise ConfigError(f"n and shard_size must be >= 1, got n={self.n}, shard_size={self.shard_size}")
-        if self.num_shards < 1 or not 0 <= self.shard_index < self.num_shards:
-            raise ConfigError(f"need 0 <= shard_index < num_shards, got {self.shard_index}, {self.num_shards}")
+        try:
+            parse_shard(self.shard)
+        except ValueError as exc:
+            raise ConfigError(f"generate config.{exc}") from None
         if self.jobs < 1:
             raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
+        if self.out is None:
+            self.out = f"datasets/{self.dataset.name or self.kind}"
+
+    @property
+    def shard_index(self) -> int:
+        return parse_shard(self.shard)[0]
+
+    @property
+    def num_shards(self) -> int:
+        return parse_shard(self.shard)[1]
 
     @property
     def total_shards(self) -> int:
@@ -83,12 +103,18 @@ def dataset_config_from_dict(values: Mapping[str, Any]) -> tuple[str, KindConfig
     values = dict(values)
     kind = values.pop("kind", None)
     if kind not in KINDS:
-        raise ConfigError(f"dataset.kind must be one of {sorted(KINDS)}, got {kind!r}")
-    return kind, from_dict(KINDS[kind][0], values, "dataset")
+        raise ConfigError(f"dataset.kind must be one of {KINDS.names()}, got {kind!r}")
+    return kind, from_dict(KINDS.get(kind)[0], values, "dataset")
 
 
 def generate_config_from_dict(values: Mapping[str, Any]) -> GenerateConfig:
-    values = dict(values)
+    """Build :class:`GenerateConfig` from a mapping (a resolved Hydra config or a dict); a
+    ``None`` value means the dataclass default, so the YAML can list every key as null."""
+    values = {k: v for k, v in dict(to_plain(values)).items() if v is not None}
+    values.pop("hydra", None)
+    for old, new in _RENAMED.items():
+        if old in values:
+            raise ConfigError(f"unknown key {old!r} in generate config: use {new}")
     if "dataset" not in values:
         raise ConfigError("generate config needs a 'dataset' section (with 'kind')")
     kind, ds = dataset_config_from_dict(values.pop("dataset"))
@@ -103,6 +129,16 @@ def generate_config_from_dict(values: Mapping[str, Any]) -> GenerateConfig:
         raise ConfigError(f"invalid generate config: {exc}") from exc
 
 
+def build_generator(cfg: GenerateConfig):
+    """The kind's generator, with any failure to build it (an invalid camera size, a part
+    that does not build, no GL) as a ConfigError naming the problem, so that ``generate``
+    can build it before writing anything."""
+    try:
+        return make_generator(cfg)
+    except Exception as exc:  # noqa: BLE001 - any failure to build is the config's
+        raise ConfigError(f"dataset {cfg.kind!r} cannot be built: {type(exc).__name__}: {exc}") from exc
+
+
 def generate_config_to_dict(cfg: GenerateConfig) -> dict:
     out = to_plain(cfg)
     out["dataset"] = {"kind": out.pop("kind"), **out["dataset"]}
@@ -111,4 +147,4 @@ def generate_config_to_dict(cfg: GenerateConfig) -> dict:
 
 def make_generator(cfg: GenerateConfig):
     """The kind's generator (builds one scene per part)."""
-    return KINDS[cfg.kind][1](cfg.dataset, cfg.seed)
+    return KINDS.get(cfg.kind)[1](cfg.dataset, cfg.seed)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
 import re
 import struct
 import zipfile
@@ -27,6 +26,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from percept.util.io import write_bytes_atomic, write_json_atomic  # noqa: F401 - write_json_atomic re-exported
 
 #: Bump when the layout or the meaning of an array changes; readers refuse other versions.
 SCHEMA_VERSION = 1
@@ -56,30 +57,6 @@ def sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def _tmp(path: Path) -> Path:
-    return path.with_name(f"{path.name}.tmp-{os.getpid()}")
-
-
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary name and a rename."""
-    path = Path(path)
-    tmp = _tmp(path)
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-def dumps_json(obj: Any) -> str:
-    """Canonical JSON (sorted keys, fixed indentation): equal objects give equal bytes."""
-    return json.dumps(obj, sort_keys=True, indent=1, allow_nan=True) + "\n"
-
-
-def write_json_atomic(path: Path, obj: Any) -> None:
-    write_bytes_atomic(path, dumps_json(obj).encode())
-
-
 def read_json(path: Path, what: str = "file") -> dict:
     path = Path(path)
     try:
@@ -98,20 +75,18 @@ def write_shard(path: Path, arrays: dict[str, np.ndarray], compress: bool = Fals
     """
     path = Path(path)
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
-    tmp = _tmp(path)
-    with open(tmp, "wb") as f:
-        with zipfile.ZipFile(f, "w", compression=method, allowZip64=True) as zf:
-            for name in sorted(arrays):
-                buf = io.BytesIO()
-                np.lib.format.write_array(buf, np.ascontiguousarray(arrays[name]), allow_pickle=False)
-                info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
-                info.external_attr = 0o644 << 16
-                info.create_system = 3
-                zf.writestr(info, buf.getvalue(), compress_type=method, compresslevel=1 if compress else None)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    return sha256_file(path), path.stat().st_size
+    blob = io.BytesIO()  # a shard is a few MB: built in memory, then one atomic write
+    with zipfile.ZipFile(blob, "w", compression=method, allowZip64=True) as zf:
+        for name in sorted(arrays):
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.ascontiguousarray(arrays[name]), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
+            info.external_attr = 0o644 << 16
+            info.create_system = 3
+            zf.writestr(info, buf.getvalue(), compress_type=method, compresslevel=1 if compress else None)
+    data = blob.getvalue()
+    write_bytes_atomic(path, data)
+    return hashlib.sha256(data).hexdigest(), len(data)
 
 
 def _member_offset(f, info: zipfile.ZipInfo) -> int:

@@ -1,9 +1,11 @@
 """Sharded, resumable, deterministic dataset generation.
 
-``generate(cfg)`` makes the shards this process owns (``s % num_shards == shard_index``)
-that are not already present and valid, in ``cfg.jobs`` local processes ('spawn' context:
-EGL contexts do not survive fork; one scene set + renderer per worker), then writes
-``meta.json`` if every shard of the dataset is present. Shard s is made from
+``generate(cfg)`` makes the shards this process owns (``cfg.shard = "i/n"``: ``s % n == i``)
+that are not already present and valid, in ``cfg.jobs`` local processes
+(:mod:`percept.util.pool`: 'spawn', since EGL contexts do not survive fork; one scene set +
+renderer per worker; the workers die with the parent), then writes ``meta.json`` if every
+shard of the dataset is present. The generator is built (and so the config validated:
+camera size, parts, renderer) before anything is written. Shard s is made from
 ``np.random.default_rng([seed, s])`` alone, so a shard's bytes do not depend on which
 process made it, in which order, or how often generation was interrupted.
 
@@ -14,16 +16,19 @@ two just regenerates that shard.
 """
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from percept.data.config import GenerateConfig, generate_config_from_dict, generate_config_to_dict, make_generator
+from percept.data.config import (
+    GenerateConfig,
+    build_generator,
+    generate_config_from_dict,
+    generate_config_to_dict,
+    make_generator,
+)
 from percept.data.format import (
     CONFIG_NAME,
     META_NAME,
@@ -37,6 +42,8 @@ from percept.data.format import (
     write_shard,
 )
 from percept.data.schema_docs import LABEL_DOCS
+from percept.util.pool import imap_unordered
+from percept.util.progress import progress
 
 
 @dataclass
@@ -119,21 +126,16 @@ _WORKER: dict = {}
 
 
 def _init_worker(cfg_dict: dict) -> None:
-    os.environ.setdefault("MUJOCO_GL", "egl")
     cfg = generate_config_from_dict(cfg_dict)
     _WORKER["cfg"] = cfg
     _WORKER["gen"] = make_generator(cfg)
 
 
-def _run_shard(index: int, out: str) -> tuple[dict, float, float, float]:
+def _run_shard(job: tuple[int, str]) -> tuple[dict, float, float, float]:
+    index, out = job
     t0, c0 = time.time(), time.process_time()
     rec = make_shard(_WORKER["gen"], _WORKER["cfg"], index, Path(out))
     return rec, t0, time.time(), time.process_time() - c0
-
-
-def _worker_meta() -> tuple[dict, dict]:
-    gen = _WORKER["gen"]
-    return gen.meta(), gen.arrays()
 
 
 def finalize(cfg: GenerateConfig, out: Path, gen=None, gen_meta: tuple[dict, dict] | None = None) -> bool:
@@ -176,9 +178,21 @@ def finalize(cfg: GenerateConfig, out: Path, gen=None, gen_meta: tuple[dict, dic
 
 
 def generate(cfg: GenerateConfig, on_progress=None) -> GenerateReport:
-    """Make this process's missing shards, then meta.json when the dataset is complete."""
+    """Make this process's missing shards, then meta.json when the dataset is complete.
+    Nothing is written before the generator is built (a config that cannot be built is a
+    ConfigError and leaves ``cfg.out`` untouched)."""
     t_start = time.time()
     out = Path(cfg.out)
+    gen = build_generator(cfg)  # validates camera, parts and renderer before any file exists
+    try:
+        report = _generate(cfg, out, gen, on_progress)
+    finally:
+        gen.close()
+    report.seconds = time.time() - t_start
+    return report
+
+
+def _generate(cfg: GenerateConfig, out: Path, gen, on_progress) -> GenerateReport:
     _prepare_out(cfg, out)
     mine = [s for s in range(cfg.total_shards) if s % cfg.num_shards == cfg.shard_index]
     report = GenerateReport(out=out)
@@ -190,60 +204,29 @@ def generate(cfg: GenerateConfig, on_progress=None) -> GenerateReport:
     for s in todo:
         (out / record_name(s)).unlink(missing_ok=True)
         _clean_tmp(out, s)
-    bar = _progress(cfg, sum(shard_count(cfg, s) for s in todo))
-    gen, gen_meta = None, None
-    try:
-        if todo and cfg.jobs == 1:
-            gen = make_generator(cfg)
-            for s in todo:
-                t0, c0 = time.time(), time.process_time()
-                make_shard(gen, cfg, s, out, on_sample=lambda: bar.update(1))
-                report.generated.append(s)
-                report.timings.append((s, t0, time.time(), time.process_time() - c0))
-                if on_progress:
-                    on_progress(s)
-        elif todo:
-            ctx = mp.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(cfg.jobs, len(todo)), mp_context=ctx,
-                                     initializer=_init_worker, initargs=(generate_config_to_dict(cfg),)) as pool:
-                meta_future = pool.submit(_worker_meta)
-                pending = {pool.submit(_run_shard, s, str(out)): s for s in todo}
-                try:
-                    while pending:
-                        done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                        for fut in done:
-                            s = pending.pop(fut)
-                            rec, t0, t1, cpu = fut.result()
-                            report.generated.append(s)
-                            report.timings.append((s, t0, t1, cpu))
-                            bar.update(rec["n"])
-                            if on_progress:
-                                on_progress(s)
-                    gen_meta = meta_future.result()
-                except BaseException:
-                    pool.shutdown(wait=True, cancel_futures=True)  # fail fast; finished shards stay valid
-                    raise
-        bar.close()
-        report.complete = finalize(cfg, out, gen, gen_meta)
-    finally:
-        if gen is not None:
-            gen.close()
+    bar = progress(sum(shard_count(cfg, s) for s in todo), f"{cfg.kind} shard {cfg.shard}", unit="sample",
+                   enabled=cfg.progress)
+    if cfg.jobs == 1 or len(todo) <= 1:  # in this process, with the generator built above
+        for s in todo:
+            t0, c0 = time.time(), time.process_time()
+            make_shard(gen, cfg, s, out, on_sample=lambda: bar.update(1))
+            report.generated.append(s)
+            report.timings.append((s, t0, time.time(), time.process_time() - c0))
+            if on_progress:
+                on_progress(s)
+    else:
+        # Workers die with this process (a killed generate.py leaves no worker writing shards);
+        # an error terminates them at once, and the shards already finished stay valid.
+        for rec, t0, t1, cpu in imap_unordered(_run_shard, [(s, str(out)) for s in todo], cfg.jobs,
+                                               initializer=_init_worker,
+                                               initargs=(generate_config_to_dict(cfg),)):
+            s = rec["index"]
+            report.generated.append(s)
+            report.timings.append((s, t0, t1, cpu))
+            bar.update(rec["n"])
+            if on_progress:
+                on_progress(s)
+    bar.close()
+    report.complete = finalize(cfg, out, gen)
     report.generated.sort()
-    report.seconds = time.time() - t_start
     return report
-
-
-class _NoBar:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress(cfg: GenerateConfig, total: int):
-    if not cfg.progress or total == 0:
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="sample", desc=f"{cfg.kind} shards {cfg.shard_index}/{cfg.num_shards}")

@@ -36,10 +36,10 @@ def test_local_processes_and_fan_out_give_the_same_shards(tmp_path, tiny_obb):
     rep = generate(two)
     assert rep.complete and rep.generated == [0, 1]
     assert _files(Path(two.out)) == ref
-    # shard_index / num_shards: each "job" makes its own shards; the last one writes meta.json
+    # shard=i/n: each "job" makes its own shards; the last one writes meta.json
     fan = [tiny_config("obb_keypoints", tmp_path / "fan") for _ in range(2)]
     for i, c in enumerate(fan):
-        c.shard_index, c.num_shards = i, 2
+        c.shard = f"{i}/2"
     first = generate(fan[0])
     assert first.generated == [0] and not first.complete and not (Path(fan[0].out) / "meta.json").exists()
     with pytest.raises(DatasetError, match="generation was interrupted or is still running"):
@@ -118,6 +118,13 @@ def test_config_errors(tmp_path, tiny_obb):
         generate_config_from_dict({"dataset": {"kind": "nope"}})
     with pytest.raises(ConfigError, match=r"unknown key\(s\) \['sead'\]"):
         generate_config_from_dict({"dataset": {"kind": "pose_pairs"}, "sead": 1})
+    with pytest.raises(ConfigError, match=r"'shard_index'.*shard=i/n"):
+        generate_config_from_dict({"dataset": {"kind": "pose_pairs"}, "shard_index": 1, "num_shards": 2})
+    with pytest.raises(ConfigError, match=r"shard='2/2'"):
+        generate_config_from_dict({"dataset": {"kind": "pose_pairs"}, "shard": "2/2"})
+    for key, value in (("n", "abc"), ("shard_size", "ten"), ("seed", 0.5), ("jobs", "2x")):
+        with pytest.raises(ConfigError, match=rf"\.{key} must be an integer, got"):
+            generate_config_from_dict({"dataset": {"kind": "pose_pairs"}, key: value})
     changed = tiny_config("obb_keypoints", tiny_obb.parent, n=12)
     with pytest.raises(DatasetError, match="config.json: this folder holds a dataset made with a different config"):
         generate(changed)
@@ -146,6 +153,64 @@ def test_entry_point_generates_and_resumes(tmp_path):
     assert "0 shard(s) made, 2 already present" in again.stdout
     bad = subprocess.run(cmd + ["dataset.bogus=1"], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert bad.returncode != 0
+
+
+def test_an_unbuildable_camera_writes_nothing_and_the_corrected_rerun_runs(tmp_path):
+    bad = tiny_config("pose_pairs", tmp_path, n=4, camera={"width": 0, "height": 32})
+    with pytest.raises(ConfigError, match="cannot be built.*width"):
+        generate(bad)
+    assert not Path(bad.out).exists()  # no config.json that would refuse the corrected rerun
+    good = tiny_config("pose_pairs", tmp_path, n=4, camera={"width": 32, "height": 32})
+    assert good.out == bad.out and generate(good).complete
+
+
+def test_entry_point_names_a_bad_value(tmp_path):
+    cmd = [sys.executable, "generate.py", "dataset=pose_pairs", "n=abc", f"out={tmp_path / 'x'}",
+           f"hydra.run.dir={tmp_path / 'hydra'}"]
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and "n must be an integer, got 'abc'" in proc.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / "x").exists()
+
+
+KILL_POOL_SCRIPT = """
+from percept.data.testing import tiny_config
+import percept.data.generate as G
+if __name__ == "__main__":  # spawned workers import this file again
+    cfg = tiny_config("pose_pairs", {root!r}, n=400, shard_size=2)
+    cfg.jobs = 2
+    G.generate(cfg)
+"""
+
+
+@pytest.mark.slow
+def test_killing_a_jobs_2_generation_kills_its_workers(tmp_path):
+    import os
+    import signal
+    import time
+
+    script = tmp_path / "pool.py"
+    script.write_text(textwrap.dedent(KILL_POOL_SCRIPT.format(root=str(tmp_path / "pool"))))
+    proc = subprocess.Popen([sys.executable, str(script)], cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)})
+
+    def children() -> list[int]:
+        out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(proc.pid)], capture_output=True, text=True).stdout
+        return [int(x) for x in out.split()]
+
+    out = tmp_path / "pool" / "pose_pairs"
+    deadline = time.time() + 60
+    while time.time() < deadline and not list(out.glob("shard_*.json")):
+        time.sleep(0.2)  # wait until the workers are writing shards
+    workers = [p for p in children()]
+    assert len(workers) >= 2, workers
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    time.sleep(3)
+    alive = [p for p in workers if os.path.exists(f"/proc/{p}") and "zombie" not in
+             open(f"/proc/{p}/status").read().lower()]
+    assert not alive, f"workers {alive} outlived their killed parent"
+    n = len(list(out.glob("shard_*.json")))
+    time.sleep(2)
+    assert len(list(out.glob("shard_*.json"))) == n  # nothing writes shards any more
 
 
 def test_compressed_shards_hold_the_same_samples(tmp_path, tiny_obb):
