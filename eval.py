@@ -29,7 +29,7 @@ def main(cfg: DictConfig) -> None:
     try:
         ecfg = eval_config_from_dict(cfg)
         evaluate(ecfg, config_root=os.path.join(os.path.dirname(os.path.abspath(__file__)), "configs"))
-    except ConfigError as exc:
+    except ConfigError as exc:  # an unknown key, value or name: one line naming it
         print(f"eval.py: error: {exc}", file=sys.stderr)
         sys.exit(1)
     except TaskBuildError as exc:

@@ -109,7 +109,10 @@ def evaluate(cfg: EvalConfig | Mapping[str, Any], config_root: str | Path | None
     if not isinstance(cfg, EvalConfig):
         cfg = eval_config_from_dict(cfg)
     catalog = Catalog(cfg.config_root or config_root)
-    suite = resolve_suite(cfg, catalog)
+    try:
+        suite = resolve_suite(cfg, catalog)
+    except KeyError as exc:  # an unknown name (the message lists the valid ones)
+        raise ConfigError(_one_line(exc)) from exc
     check_tasks(suite)
     out = Path(cfg.out or default_out(suite, cfg.shard))
     out.mkdir(parents=True, exist_ok=True)
