@@ -125,7 +125,8 @@ def evaluate(cfg: EvalConfig | Mapping[str, Any], config_root: str | Path | None
     meta = {"suite": suite.name, "description": suite.description, "out": str(out),
             "created": _dt.datetime.now().isoformat(timespec="seconds"), "wall_time_s": round(wall, 2),
             "jobs": cfg.jobs or os.cpu_count(), "seed": cfg.seed, "shard": cfg.shard, "episodes": len(records)}
-    text, tables = write_report(out, suite.name, cells, records, suite.tables, meta, suite.skipped)
+    text, tables = write_report(out, suite.name, cells, records, suite.tables, meta, suite.skipped,
+                                suite.effect_kinds())
     summary = {**meta, "cells": cells, "tables": tables, "skipped": suite.skipped}
     write_json(out / "summary.json", summary)
     print(text)

@@ -47,7 +47,7 @@ def merge(dirs: list[str | Path], out: str | Path) -> dict:
     meta = {"suite": name, "merged_from": ", ".join(str(d) for d in dirs), "out": str(out),
             "created": _dt.datetime.now().isoformat(timespec="seconds"), "episodes": len(recs)}
     text, tables = write_report(out, name, cells, recs, suite.tables if suite else [], meta,
-                                suite.skipped if suite else [])
+                                suite.skipped if suite else [], suite.effect_kinds() if suite else None)
     summary = {**meta, "cells": cells, "tables": tables, "skipped": suite.skipped if suite else []}
     write_json(out / "summary.json", summary)
     print(text)

@@ -17,6 +17,10 @@ import numpy as np
 from percept.geometry.se3 import make_pose
 from percept.geometry.so3 import rot_y
 from percept.strict import ConfigError, from_dict
+from percept.util.registry import Registry
+
+#: effect kind -> its parameter dataclass (``configure(env, rng)`` and / or ``hook()``).
+EFFECTS: Registry[type] = Registry("perturbation effect")
 
 
 def _start_offset(env: dict) -> list[float]:
@@ -24,10 +28,11 @@ def _start_offset(env: dict) -> list[float]:
 
 
 # --- config-time effects ------------------------------------------------------------
+@EFFECTS.register("calibration_noise")
 @dataclass
 class CalibrationNoise:
-    """Gaussian noise on the believed camera poses T_BC / T_EC (Insert-One: 8 mm, 8 deg).
-    ``camera``: world camera through which the receptacle prior is located, so the noise
+    """Gaussian noise on the believed camera poses T_BC / T_EC, ``sigma_mm`` in translation and
+    ``sigma_deg`` in rotation (Insert-One: 8 mm, 8 deg). ``camera``: world camera through which the receptacle prior is located, so the noise
     reaches T_BH_prior (None keeps the prior exact)."""
 
     sigma_mm: float = 8.0
@@ -40,9 +45,11 @@ class CalibrationNoise:
             env["prior_camera"] = self.camera
 
 
+@EFFECTS.register("prior_noise")
 @dataclass
 class PriorNoise:
-    """Gaussian noise directly on the told receptacle pose T_BH_prior."""
+    """Gaussian noise directly on the told receptacle pose T_BH_prior: ``sigma_mm`` in
+    translation, ``sigma_deg`` in rotation."""
 
     sigma_mm: float = 1.0
     sigma_deg: float = 1.0
@@ -51,10 +58,11 @@ class PriorNoise:
         env["prior_sigma"] = [self.sigma_mm * 1e-3, float(np.deg2rad(self.sigma_deg))]
 
 
+@EFFECTS.register("in_hand_noise")
 @dataclass
 class InHandNoise:
-    """Gaussian in-hand pose noise of the grasped object at reset (T_EO differs from the
-    nominal grasp the robot assumes)."""
+    """Gaussian in-hand pose noise of the grasped object at reset, ``sigma_mm`` in translation
+    and ``sigma_deg`` in rotation (T_EO differs from the nominal grasp the robot assumes)."""
 
     sigma_mm: float = 8.0
     sigma_deg: float = 8.0
@@ -63,6 +71,7 @@ class InHandNoise:
         env["in_hand_sigma"] = [self.sigma_mm * 1e-3, float(np.deg2rad(self.sigma_deg))]
 
 
+@EFFECTS.register("yaw_offset")
 @dataclass
 class YawOffset:
     """Receptacle yaw the robot does not know (Insert-One Table I offsets: 0, +-30, +-45 deg):
@@ -81,12 +90,14 @@ class YawOffset:
         env["receptacle_yaw"] = float(env.get("receptacle_yaw", 0.0)) + float(np.deg2rad(deg))
 
 
+@EFFECTS.register("alignment_error")
 @dataclass
 class AlignmentError:
     """Initial alignment error (EA-CTFVS: 15 cm / 30 cm): the start pose is moved
     ``distance_mm * scale`` in a random horizontal direction and lifted ``lift_mm``, with a
-    random yaw in +-``yaw_deg``. ``scale`` maps the seed's 30 x 20 cm task space onto a
-    smaller workspace (our 0.8 x 0.6 m table holds the published distances at 1.0)."""
+    random yaw in +-``yaw_deg``. ``distance_mm``: the published distance; ``scale`` maps the
+    seed's 30 x 20 cm task space onto a smaller workspace (our 0.8 x 0.6 m table holds the
+    published distances at 1.0)."""
 
     distance_mm: float = 150.0
     lift_mm: float = 50.0
@@ -105,6 +116,7 @@ class AlignmentError:
         env["start_offset"] = [float(v) for v in off]
 
 
+@EFFECTS.register("distractors")
 @dataclass
 class Distractors:
     """``n`` distractor objects on the table (<= 8)."""
@@ -115,6 +127,7 @@ class Distractors:
         env.setdefault("scene", {})["distractors"] = int(self.n)
 
 
+@EFFECTS.register("moving_receptacle")
 @dataclass
 class MovingReceptacle:
     """DLR moving hole: static for ``start_s``, then ``distance_mm`` at ``speed_mm_s`` along
@@ -134,10 +147,11 @@ class MovingReceptacle:
                                     "distance": self.distance_mm * 1e-3}
 
 
+@EFFECTS.register("depth_noise")
 @dataclass
 class DepthNoiseEffect:
-    """Depth-sensor model: Gaussian sigma, dropout below a minimum range (EA-CTFVS: 0 below
-    12 cm) and a random dropout fraction."""
+    """Depth-sensor model: Gaussian noise ``sigma_mm``, no depth (0) closer than
+    ``min_range_mm`` (EA-CTFVS: 12 cm) and a random ``dropout`` fraction of pixels."""
 
     sigma_mm: float = 1.0
     min_range_mm: float = 120.0
@@ -149,6 +163,7 @@ class DepthNoiseEffect:
 
 
 # --- runtime effects ------------------------------------------------------------------
+@EFFECTS.register("knock")
 @dataclass
 class Knock:
     """External knock after the grasp (Insert-One Fig. 6: about +-1 cm, +-10 deg): at
@@ -193,10 +208,11 @@ def _appearance(env: dict) -> dict:
     return app
 
 
+@EFFECTS.register("lighting")
 @dataclass
 class Lighting:
     """Seeded lighting randomisation at every reset (key-light direction and intensity,
-    ambient, fill light), through the world's ``EnvConfig.appearance``."""
+    ambient, fill light) while ``enabled``, through the world's ``EnvConfig.appearance``."""
 
     enabled: bool = True
 
@@ -204,10 +220,12 @@ class Lighting:
         _appearance(env)["lighting"] = self.enabled
 
 
+@EFFECTS.register("texture")
 @dataclass
 class Texture:
-    """Seeded texture and colour randomisation at every reset: a new random table pattern and
-    part / distractor tints within +-``color_jitter`` (``EnvConfig.appearance``)."""
+    """Seeded texture and colour randomisation at every reset: a new random table pattern
+    (``table_texture``) and part / distractor tints (``colors``) within +-``color_jitter``
+    (``EnvConfig.appearance``)."""
 
     table_texture: bool = True
     colors: bool = True
@@ -218,30 +236,15 @@ class Texture:
         app.update(table_texture=self.table_texture, colors=self.colors, color_jitter=self.color_jitter)
 
 
-EFFECTS: dict[str, type] = {
-    "calibration_noise": CalibrationNoise,
-    "prior_noise": PriorNoise,
-    "in_hand_noise": InHandNoise,
-    "yaw_offset": YawOffset,
-    "alignment_error": AlignmentError,
-    "distractors": Distractors,
-    "moving_receptacle": MovingReceptacle,
-    "depth_noise": DepthNoiseEffect,
-    "knock": Knock,
-    "lighting": Lighting,
-    "texture": Texture,
-}
-
-
 def effect_names() -> list[str]:
-    return sorted(EFFECTS)
+    return EFFECTS.names()
 
 
 def build_effect(kind: str, params: dict | None, where: str = ""):
     if kind not in EFFECTS:
         raise KeyError(f"unknown perturbation effect {kind!r}{' in ' + where if where else ''}; "
                        f"valid effects: {', '.join(effect_names())}")
-    return from_dict(EFFECTS[kind], params or {}, f"{where or 'perturb'}.{kind}")
+    return from_dict(EFFECTS.get(kind), params or {}, f"{where or 'perturb'}.{kind}")
 
 
 def validate_effects(effects: list, where: str = "") -> None:

@@ -11,6 +11,7 @@ import numpy as np
 
 from percept.eval.results import _median, summarize_cell
 from percept.eval.specs import TableSpec
+from percept.util.io import write_text_atomic
 
 
 def _fmt(x, digits: int = 2) -> str:
@@ -74,9 +75,15 @@ def _matches(sel: dict, rec: dict) -> bool:
     return True
 
 
+PENDING = "pending"  # an entry no episode of this run reached (its method is pending, or not run yet)
+
+#: Perturbation effects after which the receptacle prior T_BH_prior is no longer exact.
+PRIOR_EFFECTS = ("calibration_noise", "prior_noise", "yaw_offset", "moving_receptacle")
+
+
 def _metric(records: list[dict], metric: str) -> str:
     if not records:
-        return "—"
+        return PENDING
     k, n = sum(r["success"] for r in records), len(records)
     if metric == "count":
         return f"{k}/{n}"
@@ -86,14 +93,36 @@ def _metric(records: list[dict], metric: str) -> str:
     return "—" if med is None else f"{med:.1f}"
 
 
-def render_seed_table(table: TableSpec, records: list[dict]) -> tuple[str, list[dict]]:
-    """The table in the seed's layout: label columns, then for every column ``paper`` and ``ours``."""
+def reference_label(records: list[dict], effects: dict[str, list[str]] | None = None) -> str | None:
+    """"Oracle (ground truth)" if every record is the oracle's; "Direct, exact prior" if every
+    record is the direct baseline under perturbations that leave the receptacle prior exact
+    (``effects``: perturbation name -> effect kinds; unknown names count as inexact); else
+    None. Such entries are references of the harness, not competitors of a paper's method."""
+    ctrls = {r["controller"] for r in records}
+    if not records or len(ctrls) != 1:
+        return None
+    (ctrl,) = ctrls
+    if ctrl == "oracle":
+        return "Oracle (ground truth)"
+    if ctrl == "direct" and effects is not None:
+        perts = {r["perturbation"] for r in records}
+        if all(p in effects and not set(effects[p]) & set(PRIOR_EFFECTS) for p in perts):
+            return "Direct, exact prior"
+    return None
+
+
+def render_seed_table(table: TableSpec, records: list[dict],
+                      effects: dict[str, list[str]] | None = None) -> tuple[str, list[dict]]:
+    """The table in the seed's layout: label columns, then for every column ``paper`` and
+    ``ours``. Entries without records say "pending"; reference entries (oracle, direct with
+    an exact prior: :func:`reference_label`) carry their label so that they do not read as
+    beating the paper."""
     from percept.eval.catalog import merge_selectors
 
     header = list(table.row_header)
     for col in table.columns:
         header += [f"{col.get('label', '')} (paper)", f"{col.get('label', '')} (ours)"]
-    body, entries = [], []
+    body, entries, refs = [], [], set()
     for ri, row in enumerate(table.rows):
         label = row.get("label", "")
         labels = [str(x) for x in (label if isinstance(label, list) else [label])]
@@ -103,22 +132,45 @@ def render_seed_table(table: TableSpec, records: list[dict]) -> tuple[str, list[
             paper = "—"
             if ri < len(table.published) and ci < len(table.published[ri]) and table.published[ri][ci] is not None:
                 paper = str(table.published[ri][ci])
-            parts = []
+            parts, matched = [], []
             for s in (table.split or [{}]):
                 sel = merge_selectors(row, col, s, where=table.title)
                 recs = [r for r in records if "controller" in sel and _matches(sel, r)]
                 parts.append(_metric(recs, table.metric))
-            ours = "—" if all(p == "—" for p in parts) else "/".join(parts)
+                matched += recs
+            ours = PENDING if all(p == PENDING for p in parts) else "/".join(parts)
+            ref = reference_label(matched, effects)
+            if ref:
+                refs.add(ref)
+                ours = f"{ours} ({ref})"
             line += [paper, ours]
-            entries.append({"row": labels, "column": col.get("label", ""), "paper": paper, "ours": ours})
+            entries.append({"row": labels, "column": col.get("label", ""), "paper": paper, "ours": ours,
+                            "reference": ref})
         body.append(line)
     text = f"**{table.title}**" + (f" ({table.source})" if table.source else "") + "\n\n" + markdown_table(header, body)
+    if refs:
+        text += ("\n\nReference entries (" + "; ".join(sorted(refs)) + ") are upper bounds of this harness "
+                 "(ground-truth poses, or an exact receptacle prior), not results comparable to the paper's.")
+    if any(e["ours"] == PENDING for e in entries):
+        text += f"\n\n\"{PENDING}\": no episode of this run for the entry (its method is not implemented yet)."
     if table.note:
         text += f"\n\n{table.note}"
     return text, entries
 
 
 # --- plots --------------------------------------------------------------------------------
+def colors(n: int) -> list:
+    """``n`` distinct colours: tab10 up to 10, tab20 up to 20, then evenly spaced hues (no
+    colour repeats, however many cells)."""
+    import matplotlib
+
+    if n <= 10:
+        return [matplotlib.colormaps["tab10"](i) for i in range(n)]
+    if n <= 20:
+        return [matplotlib.colormaps["tab20"](i) for i in range(n)]
+    return [matplotlib.colormaps["hsv"](i / n) for i in range(n)]
+
+
 def plot_success(cells: list[dict], path: Path) -> Path | None:
     if not cells:
         return None
@@ -131,7 +183,7 @@ def plot_success(cells: list[dict], path: Path) -> Path | None:
     ctrls = list(dict.fromkeys(c["controller"] for c in cells))
     width = 0.8 / len(ctrls)
     fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(groups) * max(1, len(ctrls)) / 2 + 3), 4.2))
-    for k, ctrl in enumerate(ctrls):
+    for k, (ctrl, color) in enumerate(zip(ctrls, colors(len(ctrls)))):
         xs, ys, lo, hi = [], [], [], []
         for g, key in enumerate(groups):
             c = next((c for c in cells if (c["task"], c["perturbation"]) == key and c["controller"] == ctrl), None)
@@ -141,7 +193,7 @@ def plot_success(cells: list[dict], path: Path) -> Path | None:
             ys.append(c["success_rate"])
             lo.append(c["success_rate"] - c["wilson_low"])
             hi.append(c["wilson_high"] - c["success_rate"])
-        ax.bar(xs, ys, width * 0.9, yerr=[lo, hi], capsize=3, label=ctrl)
+        ax.bar(xs, ys, width * 0.9, yerr=[lo, hi], capsize=3, label=ctrl, color=color)
     ax.set_xticks(range(len(groups)))
     ax.set_xticklabels([f"{t}\n{p}" for t, p in groups], fontsize=7, rotation=20, ha="right")
     ax.set_ylim(0, 1.05)
@@ -153,9 +205,29 @@ def plot_success(cells: list[dict], path: Path) -> Path | None:
     return path
 
 
+def _band(series: list[list[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Median and interquartile band over episodes (each a list per control iteration),
+    cut at the median length; None for fewer than 2 iterations."""
+    n = int(np.median([len(s) for s in series]))
+    if n < 2:
+        return None
+    M = np.full((len(series), n), np.nan)
+    for i, s in enumerate(series):
+        M[i, : min(n, len(s))] = s[:n]
+    return np.nanmedian(M, axis=0), np.nanpercentile(M, 25, axis=0), np.nanpercentile(M, 75, axis=0)
+
+
+def _trace_row(name: str) -> int:
+    """Row of a trace in the cell figure: 0 lateral / alignment errors, 1 depths."""
+    return 1 if "depth" in name else 0
+
+
 def plot_traces(records: list[dict], cells: list[dict], out_dir: Path) -> list[Path]:
-    """One figure per trace name: median (and interquartile band) over episodes vs iteration."""
-    names = sorted({k for r in records for k in r.get("trace", {})})
+    """One figure per cell: successes (left) and failures (right), lateral errors (top) and
+    depths (bottom) in mm vs control iteration, median and interquartile band over episodes.
+    The harness's ground truth (``true_*`` traces, solid) is drawn beside what the controller
+    believed (its own traces, dashed); every trace name keeps one colour in all panels."""
+    names = sorted({k for r in records for k, v in r.get("trace", {}).items() if v})
     if not names:
         return []
     import matplotlib
@@ -163,55 +235,79 @@ def plot_traces(records: list[dict], cells: list[dict], out_dir: Path) -> list[P
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    color = dict(zip(names, colors(len(names))))
     paths = []
-    for name in names:
-        fig, ax = plt.subplots(figsize=(7, 4))
-        drawn, lo, hi = False, np.inf, 0.0
-        for c in cells:
-            series = [r["trace"][name] for r in records if r["fingerprint"] == c["fingerprint"] and r.get("trace", {}).get(name)]
-            if not series:
-                continue
-            n = int(np.median([len(s) for s in series]))
-            if n < 2:
-                continue
-            M = np.full((len(series), n), np.nan)
-            for i, s in enumerate(series):
-                M[i, : min(n, len(s))] = s[:n]
-            med = np.nanmedian(M, axis=0)
-            q1, q3 = np.nanpercentile(M, 25, axis=0), np.nanpercentile(M, 75, axis=0)
-            it = np.arange(n)
-            ax.plot(it, med, label=f"{c['controller']} | {c['task']} | {c['perturbation']}", lw=1.2)
-            ax.fill_between(it, q1, q3, alpha=0.15)
-            drawn = True
-            lo, hi = min(lo, float(np.nanmin(med))), max(hi, float(np.nanmax(med)))
+    for c in cells:
+        recs = [r for r in records if r["fingerprint"] == c["fingerprint"] and r.get("trace")]
+        if not recs:
+            continue
+        fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex="col", squeeze=False)
+        drawn = False
+        for col, (title, ok) in enumerate((("successes", True), ("failures", False))):
+            group = [r for r in recs if bool(r["success"]) == ok]
+            axes[0, col].set_title(f"{title} ({len(group)} episodes)", fontsize=9)
+            for name in names:
+                band = _band([r["trace"][name] for r in group if r["trace"].get(name)])
+                if band is None:
+                    continue
+                med, q1, q3 = band
+                ax = axes[_trace_row(name), col]
+                it = np.arange(len(med))
+                true = name.startswith("true_")
+                ax.plot(it, med, lw=1.6 if true else 1.2, ls="-" if true else "--", color=color[name],
+                        label=name + ("" if true else " (controller)"))
+                ax.fill_between(it, q1, q3, alpha=0.15, color=color[name])
+                drawn = True
         if not drawn:
             plt.close(fig)
             continue
-        ax.set_xlabel("control iteration")
-        ax.set_ylabel(name)
-        if lo > 0 and hi / lo > 100:
-            ax.set_yscale("log")
-            ax.set_ylim(bottom=max(lo, 1e-3 * hi, 1e-4))
-        ax.legend(fontsize=6)
+        for (row, col), ax in np.ndenumerate(axes):
+            ax.set_ylabel(("lateral / alignment error" if row == 0 else "depth") + " (mm)", fontsize=8)
+            if row == 1:
+                ax.set_xlabel("control iteration", fontsize=8)
+            if ax.lines:
+                ax.legend(fontsize=6)
+        fig.suptitle(f"{c['controller']} | {c['task']} | {c['perturbation']}: true (solid) vs believed (dashed)",
+                     fontsize=10)
         fig.tight_layout()
-        p = out_dir / f"trace_{name}.png"
-        fig.savefig(p, dpi=110)
+        p = out_dir / f"trace_{'_'.join((c['task'], c['controller'], c['perturbation'])).replace('+', '-')}.png"
+        fig.savefig(p, dpi=100)
         plt.close(fig)
         paths.append(p)
     return paths
 
 
 # --- report --------------------------------------------------------------------------------
+#: Failures listed in full in report.md; the rest are counted.
+MAX_FAILURES = 50
+
+
+def failure_lines(records: list[dict], limit: int = MAX_FAILURES) -> list[str]:
+    """One line per failed episode (cell, episode, seed, reason), the first ``limit`` of
+    them, then "... and K more" if there are more."""
+    fails = [r for r in records if not r["success"]]
+    lines = []
+    for r in fails[:limit]:
+        detail = f" ({r['failure_detail']})" if r.get("failure_detail") else ""
+        lines.append(f"- {r['controller']} | {r['task']} | {r['perturbation']} ep {r['episode']} (seed {r['seed']}): "
+                     f"{' '.join(str(r.get('failure') or 'not_seated').split())}{detail}")
+    if len(fails) > limit:
+        lines.append(f"- ... and {len(fails) - limit} more (results.jsonl has every record)")
+    return lines
+
+
 def write_report(out_dir: str | Path, suite_name: str, cells: list[dict], records: list[dict],
-                 tables: list[TableSpec], meta: dict, skipped: list[str] = ()) -> tuple[str, list[dict]]:
-    """Write report.md (+ plots) into ``out_dir``; return the printed text and table entries."""
+                 tables: list[TableSpec], meta: dict, skipped: list[str] = (),
+                 effects: dict[str, list[str]] | None = None) -> tuple[str, list[dict]]:
+    """Write report.md (+ plots) into ``out_dir``; return the printed text and table entries.
+    ``effects``: perturbation name -> effect kinds (to label reference entries)."""
     out = Path(out_dir)
     plots = out / "plots"
     plots.mkdir(parents=True, exist_ok=True)
     printed = [f"## {suite_name}: success per cell (k/n, rate [95 % Wilson])", "", pivot_table(cells)]
     rendered = []
     for t in tables:
-        text, entries = render_seed_table(t, records)
+        text, entries = render_seed_table(t, records, effects)
         printed += ["", text]
         rendered.append({"title": t.title, "metric": t.metric, "entries": entries})
     lines = [f"# Evaluation report: {suite_name}", ""]
@@ -228,23 +324,13 @@ def write_report(out_dir: str | Path, suite_name: str, cells: list[dict], record
     vids = sorted({r["video"] for r in records if r.get("video")})
     if vids:
         lines += ["## Videos", ""] + [f"- [{Path(v).name}]({os.path.relpath(v, out)})" for v in vids] + [""]
-    fails = [r for r in records if r.get("failure") and not r["success"]]
+    fails = failure_lines(records)
     if fails:
-        lines += ["## Failure examples", ""]
-        seen = set()
-        for r in fails:
-            key = (r["fingerprint"], r["failure"].split(":", 1)[0])
-            if key in seen:
-                continue
-            seen.add(key)
-            detail = f" ({r['failure_detail']})" if r.get("failure_detail") else ""
-            lines.append(f"- {r['controller']} | {r['task']} | {r['perturbation']} ep {r['episode']} (seed {r['seed']}): "
-                         f"{r['failure']}{detail}")
-        lines.append("")
-    tmp = out / "report.md.tmp"
-    tmp.write_text("\n".join(lines))
-    os.replace(tmp, out / "report.md")
+        n = sum(not r["success"] for r in records)
+        lines += [f"## Failures ({n} of {len(records)} episodes)", "", *fails, ""]
+    write_text_atomic(out / "report.md", "\n".join(lines))
     return "\n".join(printed), rendered
 
 
-__all__ = ["cell_table", "pivot_table", "render_seed_table", "summarize_cell", "write_report"]
+__all__ = ["cell_table", "failure_lines", "pivot_table", "reference_label", "render_seed_table", "summarize_cell",
+           "write_report"]

@@ -211,6 +211,21 @@ def run_episode(job: EpisodeJob) -> dict:
     return rec
 
 
+#: Ground-truth traces the harness keeps per control iteration (never shown to the controller):
+#: record ``trace`` key -> index into :func:`percept.sim.success.seat_errors` (metres).
+TRUE_TRACES = {"true_lateral_error_mm": 1, "true_depth_remaining_mm": 0}
+
+
+def _true_errors(env) -> tuple[float, ...]:
+    """(depth remaining, lateral error) of the object against the seated pose, mm, from the
+    true poses (for the report's trace plots beside the controller's believed ones)."""
+    from percept.geometry.se3 import inv_pose
+    from percept.sim.success import seat_errors
+
+    errs = seat_errors(env.part, inv_pose(env.receptacle_pose()) @ env.object_pose())
+    return tuple(1e3 * float(errs[i]) for i in TRUE_TRACES.values())
+
+
 def _loop(job, env, ctrl, obs, hooks, rng, rec, recorder, t_wall, Action, SimulationError):
     failure = end = None
     try:
@@ -218,7 +233,13 @@ def _loop(job, env, ctrl, obs, hooks, rng, rec, recorder, t_wall, Action, Simula
     except Exception as exc:  # noqa: BLE001
         return f"controller raised: {type(exc).__name__}: {exc}", "controller_raised"
     steps = 0
+    truth: dict[str, list[float]] = {k: [] for k in TRUE_TRACES}
     while True:
+        try:  # aligned with the controller's own trace: one entry per act() call
+            for k, v in zip(TRUE_TRACES, _true_errors(env)):
+                truth[k].append(v)
+        except Exception:  # noqa: BLE001 - NaN state; the loop below reports the divergence
+            pass
         if obs.t >= job.task.max_sim_s:
             failure, end = "timeout_sim", "timeout_sim"
             break
@@ -260,6 +281,7 @@ def _loop(job, env, ctrl, obs, hooks, rng, rec, recorder, t_wall, Action, Simula
             rec["trace"] = {str(k): [float(x) for x in v] for k, v in (tr() or {}).items()}
         except Exception as exc:  # noqa: BLE001
             rec["events"].append({"trace_error": f"{type(exc).__name__}: {exc}"})
+    rec["trace"].update(truth)
     return failure, end
 
 

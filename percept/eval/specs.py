@@ -146,6 +146,10 @@ class Suite:
     description: str = ""
     skipped: list[str] = field(default_factory=list)  # cells not run (pending names), why
 
+    def effect_kinds(self) -> dict[str, list[str]]:
+        """Perturbation name -> its effect kinds, over the suite's cells (for the report)."""
+        return {c.perturb.name: [k for k, _ in c.perturb.effects] for c in self.cells}
+
     def to_plain(self) -> dict[str, Any]:
         d = asdict(self)
         for c, cell in zip(d["cells"], self.cells):

@@ -32,8 +32,17 @@ def test_effects_compose_and_convert_units():
 
 
 def test_every_effect_is_documented():
-    for kind, cls in EFFECTS.items():
-        assert cls.__doc__, kind
+    """A hand-written docstring naming every parameter (``@dataclass`` fills ``__doc__`` with
+    the signature, ``Name(field: type = default, ...)``, which documents nothing)."""
+    import dataclasses
+
+    assert len(EFFECTS) >= 11
+    for kind in EFFECTS:
+        cls = EFFECTS.get(kind)
+        doc = cls.__doc__ or ""
+        assert not doc.startswith(f"{cls.__name__}("), f"{kind}: no docstring, only the dataclass signature"
+        missing = [f.name for f in dataclasses.fields(cls) if f"``{f.name}``" not in doc]
+        assert not missing, f"{kind}: the docstring does not name {missing}"
 
 
 def test_knock_displaces_the_held_object():
