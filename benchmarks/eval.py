@@ -16,7 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import percept  # noqa: F401 - chooses the offscreen GL backend (the one place MUJOCO_GL is set)
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

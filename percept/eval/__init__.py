@@ -4,13 +4,14 @@
     suite = Catalog().suite("default", episodes=2)
     records = run_suite(suite, "outputs/eval/mine", jobs=2)
 
-``eval.py`` (Hydra) calls :func:`percept.eval.cli.evaluate`; ``python -m
+``eval.py`` (Hydra) builds an :class:`EvalConfig` and calls :func:`percept.eval.cli.evaluate`; ``python -m
 percept.eval.merge`` combines result folders.
 """
 from percept.eval.catalog import Catalog
+from percept.eval.config import EvalConfig, eval_config_from_dict
 from percept.eval.results import summarize, wilson_interval
 from percept.eval.runner import EpisodeJob, episode_seed, run_episode, run_suite
 from percept.eval.specs import Cell, ControllerSpec, PerturbSpec, Suite, TableSpec, TaskSpec
 
-__all__ = ["Catalog", "Cell", "ControllerSpec", "EpisodeJob", "PerturbSpec", "Suite", "TableSpec", "TaskSpec",
+__all__ = ["Catalog", "Cell", "ControllerSpec", "EpisodeJob", "EvalConfig", "eval_config_from_dict", "PerturbSpec", "Suite", "TableSpec", "TaskSpec",
            "episode_seed", "run_episode", "run_suite", "summarize", "wilson_interval"]

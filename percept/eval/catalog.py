@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from percept.eval.perturb import validate_effects
+from percept.eval.runner import deep_merge as _deep_merge
 from percept.eval.specs import Cell, ControllerSpec, PerturbSpec, Suite, TableSpec, TaskSpec, checkpoint_hashes
 from percept.strict import ConfigError, check_keys, check_types, from_dict, to_plain
 
@@ -62,14 +63,6 @@ class SuiteBody:
     tasks: dict = field(default_factory=dict)
     controllers: dict = field(default_factory=dict)
     perturbations: dict = field(default_factory=dict)
-
-
-def _deep_merge(a: Mapping, b: Mapping) -> dict:
-    out = copy.deepcopy(dict(a))
-    for k, v in b.items():
-        out[k] = _deep_merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) \
-            else copy.deepcopy(v)
-    return out
 
 
 def _episodes(n: Any, where: str) -> int:

@@ -207,7 +207,9 @@ def plot_success(cells: list[dict], path: Path) -> Path | None:
 
 def _band(series: list[list[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Median and interquartile band over episodes (each a list per control iteration),
-    cut at the median length; None for fewer than 2 iterations."""
+    cut at the median length; None without episodes or for fewer than 2 iterations."""
+    if not series:
+        return None
     n = int(np.median([len(s) for s in series]))
     if n < 2:
         return None
