@@ -23,7 +23,6 @@ import re
 import struct
 import zipfile
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 

@@ -2,8 +2,6 @@
 every failure listed, reference entries labelled, pending entries saying so."""
 from pathlib import Path
 
-import pytest
-
 from percept.eval.catalog import Catalog
 from percept.eval.report import colors, failure_lines, plot_traces, render_seed_table, write_report
 from percept.eval.results import summarize

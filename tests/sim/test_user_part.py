@@ -199,8 +199,9 @@ def test_documented_override_works_as_written(files):
     from percept.sim.config import env_config_from_dict
 
     comments = " ".join(line for line in TASK_YAML.read_text().splitlines() if line.startswith("#"))
-    args = ["task=user_mesh"] + re.findall(r"(task\.user_mesh\.\S+=\S+)", comments)
-    assert any(a.startswith("task.user_mesh.env.scene.part_dims.object_mesh=") for a in args), comments
+    args = ["suite=adhoc", "cell.task=user_mesh"] + re.findall(r"(\+suite\.tasks\.user_mesh\.\S+=\S+)", comments)
+    assert "suite=adhoc cell.task=user_mesh" in comments, comments
+    assert any(a.startswith("+suite.tasks.user_mesh.env.scene.part_dims.object_mesh=") for a in args), comments
     args = [a.replace("/path/part.stl", str(files / "key.stl")) for a in args]
     with initialize_config_dir(config_dir=str(CONFIG_ROOT), version_base="1.3"):
         cfg = compose(config_name="eval", overrides=args)
