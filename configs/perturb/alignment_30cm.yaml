@@ -1,3 +1,4 @@
+# Effect parameters and their defaults: percept/eval/perturb.py; only values that differ are written here.
 description: EA-CTFVS 30 cm initial alignment error (random horizontal direction, 5 cm higher).
 effects:
-  alignment_error: {distance_mm: 300.0, lift_mm: 50.0, yaw_deg: 0.0, scale: 1.0}
+  alignment_error: {distance_mm: 300.0}

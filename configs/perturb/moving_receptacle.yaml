@@ -1,3 +1,4 @@
+# Effect parameters and their defaults: percept/eval/perturb.py; only values that differ are written here.
 description: DLR moving hole, static for 1 s, then 100 mm at 2 mm/s along +x.
 effects:
-  moving_receptacle: {start_s: 1.0, speed_mm_s: 2.0, distance_mm: 100.0, direction: [1.0, 0.0, 0.0]}
+  moving_receptacle: {}   # 1 s static, then 100 mm at 2 mm/s along +x

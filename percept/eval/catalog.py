@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
-from percept.eval.perturb import validate_effects
+from percept.eval.perturb import build_effect, validate_effects
 from percept.eval.runner import deep_merge as _deep_merge
 from percept.eval.specs import Cell, ControllerSpec, PerturbSpec, Suite, TableSpec, TaskSpec, checkpoint_hashes
 from percept.strict import ConfigError, check_keys, check_types, from_dict, to_plain
@@ -163,8 +163,8 @@ class Catalog:
         except KeyError:
             raise KeyError(f"unknown controller {name!r}; valid controller names: "
                            f"{', '.join(sorted(set(self.names('controller')) | set(_registered())))}") from None
-        params = values.get("params") or {}
-        config = from_dict(cls.Config, params, f"controller.{name}.params")
+        config = from_dict(cls.Config, values.get("params") or {}, f"controller.{name}.params")
+        params = to_plain(config)  # every value, defaults included: a changed default changes the fingerprint
         try:
             checkpoints = checkpoint_hashes(config, f"controller {name}")
         except FileNotFoundError as exc:
@@ -190,6 +190,8 @@ class Catalog:
             effects += [[k, dict(v or {})] for k, v in (body.get("effects") or {}).items()]
         name = "+".join(parts) or "none"
         validate_effects(effects, f"perturbation {name!r}")
+        # every parameter, defaults included: a changed default changes the cell fingerprint
+        effects = [[k, to_plain(build_effect(k, v))] for k, v in effects]
         return PerturbSpec(name, effects)
 
     # --- suites --------------------------------------------------------------------

@@ -103,15 +103,29 @@ class Cell:
         including the sha256 of every checkpoint file its controller loads: a record is
         reused on a rerun only if its fingerprint matches."""
         payload = {
-            "task": [self.task.env, self.task.max_sim_s],
-            "controller": [self.controller.kind, self.controller.params, self.controller.env,
-                           self.controller.module],
+            "task": self.task.max_sim_s,
+            "env": _resolved_env(self.task.env, self.controller.env),  # task env + controller overrides
+            "controller": [self.controller.kind, self.controller.params, self.controller.module],
             "checkpoints": self.controller.checkpoints,
             "perturb": self.perturb.effects,
             "labels": list(self.key),
         }
         blob = json.dumps(payload, sort_keys=True, default=str).encode()
         return hashlib.sha1(blob).hexdigest()[:12]
+
+
+def _resolved_env(task_env: dict, controller_env: dict) -> Any:
+    """The full EnvConfig (defaults filled in) the cell's episodes start from, as plain values,
+    so that a changed default changes the fingerprint; the raw dicts if they do not build."""
+    from percept.eval.runner import deep_merge
+    from percept.sim.config import env_config_from_dict
+    from percept.strict import to_plain
+
+    merged = deep_merge(task_env, controller_env)
+    try:
+        return to_plain(env_config_from_dict(merged))
+    except Exception:  # noqa: BLE001 - an unbuildable task is reported by the harness, not here
+        return merged
 
 
 @dataclass

@@ -109,3 +109,22 @@ def test_an_unknown_name_in_a_perturbation_list_lists_the_valid_ones(tmp_path, o
     last = proc.stderr.strip().splitlines()[-1]
     assert proc.returncode == 1, proc.stderr
     assert "unknown perturbation 'nope'" in last and "valid perturbation names:" in last and "calib_noise" in last
+
+
+def test_fingerprint_hashes_resolved_values_not_how_they_were_written():
+    """Defaults live in the dataclasses only, so the fingerprint must cover them: writing a
+    default out (or leaving it to the dataclass) gives the same cell, changing it does not."""
+    cat = Catalog()
+    bare = Catalog().suite({"name": "x", "perturbations": {"k": {"effects": {"knock": {}}}},
+                            "cells": [{"task": "default", "controller": "direct", "perturb": "k"}]}).cells[0]
+    spelled = Catalog().suite({
+        "name": "x", "perturbations": {"k": {"effects": {"knock": {"trans_mm": 10.0, "rot_deg": 10.0, "at_s": 0.2}}}},
+        "controllers": {"direct": {"params": {"v_insert": 0.01}}},
+        "tasks": {"default": {"env": {"control_hz": 20.0}}},
+        "cells": [{"task": "default", "controller": "direct", "perturb": "k"}]}).cells[0]
+    assert spelled.fingerprint == bare.fingerprint
+    assert bare.perturb.effects == [["knock", {"trans_mm": 10.0, "rot_deg": 10.0, "at_s": 0.2}]]
+    assert bare.controller.params["v_insert"] == 0.01  # the Config default, recorded in suite.json
+    changed = Catalog().suite({"name": "x", "tasks": {"default": {"env": {"control_hz": 25.0}}},
+                               "cells": [{"task": "default", "controller": "direct"}]}).cells[0]
+    assert changed.fingerprint != cat.suite({"name": "x", "cells": [{"task": "default", "controller": "direct"}]}).cells[0].fingerprint
