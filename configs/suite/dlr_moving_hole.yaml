@@ -14,7 +14,7 @@ perturbations:
     description: static for 1 s, then 100 mm at 2 mm/s along +x; start 10 cm above the opening
     effects:
       alignment_error: {distance_mm: 0.0, lift_mm: 100.0}
-      moving_receptacle: {start_s: 1.0, speed_mm_s: 2.0, distance_mm: 100.0, direction: [1.0, 0.0, 0.0]}
+      moving_receptacle: {}   # the defaults: 1 s static, then 100 mm at 2 mm/s along +x
 tables:
   - title: "DLR moving-hole experiment: successful insertions"
     source: seed 001, sec. 6.2 (moving hole, 10 runs per case) and 6.3 (static)

@@ -12,7 +12,7 @@ perturbations:
   yaw_p45: {effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}, yaw_offset: {deg: 45}}}
   yaw_m30: {effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}, yaw_offset: {deg: -30}}}
   yaw_m45: {effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}, yaw_offset: {deg: -45}}}
-  gear_knock: {effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}, knock: {trans_mm: 10, rot_deg: 10}}}
+  gear_knock: {effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}, knock: {}}}   # knock: +-10 mm, +-10 deg (its defaults)
 tables:
   - title: "Insert-One Table I: results of insertion experiments on a variety of tasks"
     source: seed 000, Table I
