@@ -101,14 +101,16 @@ def test_params_ending_in_checkpoint_are_checkpoints():
     assert checkpoint_names(Cfg) == ["encoder_checkpoint"]
 
 
-@pytest.mark.parametrize("override", ["cell.perturb=[calib_noise,nope]", "suite.cells.0.perturb=[none,nope]"])
-def test_an_unknown_name_in_a_perturbation_list_lists_the_valid_ones(tmp_path, override):
-    proc = subprocess.run([sys.executable, str(REPO / "eval.py"), "suite=adhoc", override, "progress=false",
-                           f"out={tmp_path / 'out'}", f"hydra.run.dir={tmp_path / 'hydra'}"],
+def test_an_unknown_name_in_a_perturbation_list_lists_the_valid_ones(tmp_path):
+    proc = subprocess.run([sys.executable, str(REPO / "eval.py"), "suite=adhoc", "cell.perturb=[calib_noise,nope]",
+                           "progress=false", f"out={tmp_path / 'out'}", f"hydra.run.dir={tmp_path / 'hydra'}"],
                           cwd=tmp_path, capture_output=True, text=True, timeout=120)
     last = proc.stderr.strip().splitlines()[-1]
     assert proc.returncode == 1, proc.stderr
     assert "unknown perturbation 'nope'" in last and "valid perturbation names:" in last and "calib_noise" in last
+    suite = {"name": "x", "cells": [{"task": "default", "controller": "oracle", "perturb": ["none", "nope"]}]}
+    with pytest.raises(ConfigError, match="unknown perturbation 'nope'.*valid perturbation names:.*calib_noise"):
+        evaluate({"suite": suite, "out": str(tmp_path / "x")})
 
 
 def test_fingerprint_hashes_resolved_values_not_how_they_were_written():
