@@ -62,7 +62,7 @@ def test_every_geometry_module_has_examples(name):
     assert examples > 0, f"no doctest examples in percept.geometry.{name}"
 
 
-SETS_GL = re.compile(r"""environ(?:\.setdefault\(|\[)\s*["']MUJOCO_GL["']""")
+SETS_GL = re.compile(r"""environ(?:\.setdefault\(\s*["']MUJOCO_GL["']|\[\s*["']MUJOCO_GL["']\s*\]\s*=[^=])""")
 
 
 def test_mujoco_gl_is_chosen_in_one_place():

@@ -21,12 +21,11 @@ TINY_SIZE = 64
 def tiny_config(kind: str, root: str | Path, n: int = 8, shard_size: int = 4, size: int = TINY_SIZE,
                 seed: int = 0, **dataset: object) -> GenerateConfig:
     """GenerateConfig of a tiny ``kind`` dataset in ``root/<kind>`` (dataset overrides as kwargs)."""
-    if kind not in KINDS:
-        raise KeyError(f"unknown dataset kind {kind!r}; kinds: {sorted(KINDS)}")
+    KINDS.get(kind)  # an unknown kind raises, listing the valid ones
     ds = {"kind": kind, **dataset}
     cam = dict(ds.pop("camera", {}) or {})
     if "name" not in cam:  # the kind's own camera preset, at the tiny size
-        cam.setdefault("preset", KINDS[kind][0]().camera.preset)
+        cam.setdefault("preset", KINDS.get(kind)[0]().camera.preset)
     cam.setdefault("width", size)
     cam.setdefault("height", size)
     ds["camera"] = cam

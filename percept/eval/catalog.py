@@ -280,9 +280,9 @@ class Catalog:
 
 def _part_description(name: str) -> str:
     """The first line of the part builder's docstring (what a task file would repeat)."""
-    from percept.sim.parts import PART_BUILDERS
+    from percept.sim.parts import PARTS
 
-    doc = (PART_BUILDERS[name].__doc__ or "").strip().splitlines()
+    doc = (PARTS.get(name).__doc__ or "").strip().splitlines()
     return f"{doc[0] if doc else 'part pair ' + name} Grasped in hand above the opening."
 
 

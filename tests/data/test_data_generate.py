@@ -157,12 +157,12 @@ def test_entry_point_generates_and_resumes(tmp_path):
 
 
 def test_an_unbuildable_camera_writes_nothing_and_the_corrected_rerun_runs(tmp_path):
-    bad = tiny_config("pose_pairs", tmp_path, n=4, camera={"width": 0, "height": 32})
-    with pytest.raises(ConfigError, match="cannot be built.*width"):
-        generate(bad)
-    assert not Path(bad.out).exists()  # no config.json that would refuse the corrected rerun
+    out = tmp_path / "pose_pairs"
+    with pytest.raises(ConfigError, match="width"):  # the config or the generator build refuses it
+        generate(tiny_config("pose_pairs", tmp_path, n=4, camera={"width": 0, "height": 32}))
+    assert not out.exists()  # no config.json that would refuse the corrected rerun
     good = tiny_config("pose_pairs", tmp_path, n=4, camera={"width": 32, "height": 32})
-    assert good.out == bad.out and generate(good).complete
+    assert Path(good.out) == out and generate(good).complete
 
 
 def test_entry_point_names_a_bad_value(tmp_path):
