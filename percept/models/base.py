@@ -1,0 +1,138 @@
+"""The model registry, ``make_model``, and the optional torchvision backbone shared by the models.
+
+Every model is a plain ``nn.Module`` class with
+
+* ``kind``: its registered name (``"unet"``, ``"obb_keypoint"``, ``"siamese"``),
+* ``Config``: a dataclass of its constructor arguments (all JSON-plain values), and
+* ``__init__(self, config)``; the instance keeps it as ``self.config``.
+
+``make_model(name, **cfg)`` builds one with :func:`percept.strict.from_dict`, so an unknown
+name lists the valid ones and an unknown key is an error naming the key.
+
+>>> m = make_model("unet", base_channels=4)
+>>> type(m).__name__, m.config.base_channels
+('UNet', 4)
+>>> make_model("resnet")  # doctest: +IGNORE_EXCEPTION_DETAIL
+Traceback (most recent call last):
+KeyError: "unknown model 'resnet'; valid model names: obb_keypoint, siamese, unet"
+>>> make_model("unet", base_chanels=4)  # doctest: +IGNORE_EXCEPTION_DETAIL
+Traceback (most recent call last):
+ConfigError: unknown key(s) ['base_chanels'] in UNetConfig; valid keys: [...]
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+from torch import nn
+
+from percept.strict import from_dict, to_plain
+from percept.util.registry import Registry
+
+#: name -> model class (each has ``kind``, ``Config`` and ``__init__(config)``).
+MODELS: Registry[type[nn.Module]] = Registry("model")
+
+
+def register_model(cls: type[nn.Module]) -> type[nn.Module]:
+    """Class decorator: register ``cls`` under ``cls.kind``."""
+    if not dataclasses.is_dataclass(getattr(cls, "Config", None)):
+        raise TypeError(f"{cls.__name__}.Config must be a dataclass")
+    MODELS.add(cls.kind, cls)
+    return cls
+
+
+def model_names() -> list[str]:
+    _load_all()
+    return MODELS.names()
+
+
+def make_model(name: str, **cfg: Any) -> nn.Module:
+    """Build the registered model ``name`` from config keys ``cfg`` (strictly checked)."""
+    _load_all()
+    cls = MODELS.get(name)
+    return cls(from_dict(cls.Config, cfg))
+
+
+def model_config(model: nn.Module) -> dict:
+    """The plain-dict constructor arguments of a registered model (what a checkpoint stores)."""
+    return to_plain(model.config)
+
+
+def _load_all() -> None:
+    # The model files register themselves on import; importing them here means
+    # ``make_model`` works even when only percept.models.base was imported.
+    from percept.models import obb_keypoint, siamese, unet  # noqa: F401
+
+
+# -- optional pretrained torchvision backbone -------------------------------------------------
+
+def torchvision_backbone(name: str, weights_path: str | None = None, in_channels: int = 3) -> tuple[nn.Module, int]:
+    """A torchvision classification network cut before its pooling/classifier: a module
+    mapping (N, in_channels, H, W) to a feature map (N, C, H/s, W/s), and C.
+
+    name: a torchvision model builder (``"resnet18"``, ``"mobilenet_v3_small"``, ...), built
+    with ``weights=None`` -- nothing is downloaded. weights_path: a local ``state_dict`` file
+    of that model (e.g. one the user saved from torchvision's pretrained weights), loaded with
+    ``torch.load(weights_only=True)``. in_channels 4 (RGB-D): the first convolution gets a
+    fourth input channel, initialised to the mean of the RGB filters.
+    """
+    import torchvision
+
+    try:
+        builder = torchvision.models.get_model_builder(name)
+    except ValueError as exc:
+        raise KeyError(f"unknown torchvision backbone {name!r}: {exc}") from None
+    net = builder(weights=None)
+    if weights_path is not None:
+        state = torch.load(Path(weights_path), map_location="cpu", weights_only=True)
+        net.load_state_dict(state)
+    if hasattr(net, "features"):  # mobilenet, efficientnet, vgg, ...
+        body = net.features
+    else:  # resnet-like: everything up to the global pooling
+        kids = [(k, m) for k, m in net.named_children() if k not in ("avgpool", "fc")]
+        body = nn.Sequential(dict(kids))
+    if in_channels != 3:
+        _widen_first_conv(body, in_channels)
+    with torch.no_grad():
+        c = body(torch.zeros(1, in_channels, 64, 64)).shape[1]
+    return body, int(c)
+
+
+def _widen_first_conv(body: nn.Module, in_channels: int) -> None:
+    for parent in body.modules():
+        for key, child in parent.named_children():
+            if isinstance(child, nn.Conv2d):
+                new = nn.Conv2d(in_channels, child.out_channels, child.kernel_size, child.stride,
+                                child.padding, bias=child.bias is not None)
+                with torch.no_grad():
+                    w = child.weight
+                    extra = w.mean(dim=1, keepdim=True).expand(-1, max(in_channels - w.shape[1], 0), -1, -1)
+                    new.weight.copy_(torch.cat([w, extra], 1)[:, :in_channels])
+                    if child.bias is not None:
+                        new.bias.copy_(child.bias)
+                setattr(parent, key, new)
+                return
+
+
+def time_inference(model: nn.Module, shape: tuple[int, ...], threads: int = 1, n: int = 50) -> float:
+    """Median wall time (ms) of one eval-mode, no-grad forward call on a zero tensor ``shape``."""
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        model = model.eval()
+        x = torch.zeros(shape)
+        ts = []
+        with torch.inference_mode():
+            for _ in range(5):
+                model(x)
+            for _ in range(n):
+                t0 = time.perf_counter()
+                model(x)
+                ts.append(time.perf_counter() - t0)
+        ts.sort()
+        return 1000 * ts[len(ts) // 2]
+    finally:
+        torch.set_num_threads(old)

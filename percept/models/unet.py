@@ -1,0 +1,91 @@
+"""U-Net ring segmenter (Yan et al., seed 002, Fig. 7): image -> ring-area mask logits.
+
+Four down stages (two 3x3 conv + BN + ReLU, then 2x2 max-pool), a bottleneck block, and four
+up stages (bilinear 2x upsampling, concatenation with the skip of the same scale, two 3x3
+convs); a 1x1 conv gives the logits. Channels: ``base_channels * 2**i`` at depth i (the
+bottleneck has 16x). Input (N, in_channels, H, W) with H and W multiples of 16; output
+(N, 1, H, W) logits of the ring area (``sigmoid > 0.5`` is the mask). RGB in [0, 1]
+(``in_channels=4``: depth in metres as a fourth channel).
+
+Bilinear upsampling rather than transposed convolutions: fewer weights and no checkerboard
+artefacts, at the same CPU cost for the small widths used here.
+
+CPU TIMING TABLE (to be measured)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from percept.models.base import register_model
+
+
+@dataclass
+class UNetConfig:
+    """in_channels: 3 (RGB) or 4 (RGB-D). base_channels: width of the first stage.
+    backbone: not offered for the U-Net (its skips need every scale); must stay None."""
+
+    in_channels: int = 3
+    base_channels: int = 6
+    backbone: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.in_channels not in (1, 3, 4):
+            raise ValueError(f"in_channels must be 1, 3 or 4, got {self.in_channels}")
+        if self.base_channels < 1:
+            raise ValueError("base_channels must be >= 1")
+        if self.backbone is not None:
+            raise ValueError("unet takes no pretrained backbone (backbone must be None)")
+
+
+def conv_block(c_in: int, c_out: int) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(c_in, c_out, 3, padding=1, bias=False), nn.BatchNorm2d(c_out), nn.ReLU(inplace=True),
+                         nn.Conv2d(c_out, c_out, 3, padding=1, bias=False), nn.BatchNorm2d(c_out), nn.ReLU(inplace=True))
+
+
+@register_model
+class UNet(nn.Module):
+    kind = "unet"
+    Config = UNetConfig
+    #: H and W must be multiples of this (four 2x poolings).
+    multiple = 16
+
+    def __init__(self, config: UNetConfig):
+        super().__init__()
+        self.config = config
+        c = [config.base_channels * 2 ** i for i in range(5)]
+        self.down = nn.ModuleList([conv_block(config.in_channels, c[0])] + [conv_block(c[i], c[i + 1]) for i in range(3)])
+        self.mid = conv_block(c[3], c[4])
+        # up stage i: upsample depth i+1's output, concatenate depth i's skip
+        self.up = nn.ModuleList([conv_block(c[i + 1] + c[i], c[i]) for i in range(4)])
+        self.head = nn.Conv2d(c[0], 1, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """(N, C, H, W) -> (N, 1, H, W) logits."""
+        h, w = x.shape[-2:]
+        if h % self.multiple or w % self.multiple:
+            raise ValueError(f"unet input {h}x{w}: height and width must be multiples of {self.multiple}")
+        skips = []
+        for block in self.down:
+            x = block(x)
+            skips.append(x)
+            x = F.max_pool2d(x, 2)
+        x = self.mid(x)
+        for i in reversed(range(4)):
+            x = F.interpolate(x, scale_factor=2.0, mode="bilinear", align_corners=False)
+            x = self.up[i](torch.cat([x, skips[i]], 1))
+        return self.head(x)
+
+
+def segmentation_loss(logits: torch.Tensor, mask: torch.Tensor, dice_weight: float = 1.0) -> torch.Tensor:
+    """Binary cross-entropy plus ``dice_weight`` x soft Dice loss. logits, mask: (N, 1, H, W),
+    mask in {0, 1}. BCE gives per-pixel gradients; Dice keeps the thin ring from being
+    drowned by the background."""
+    bce = F.binary_cross_entropy_with_logits(logits, mask)
+    p = torch.sigmoid(logits)
+    inter = (p * mask).sum((1, 2, 3))
+    dice = 1 - (2 * inter + 1) / (p.sum((1, 2, 3)) + mask.sum((1, 2, 3)) + 1)
+    return bce + dice_weight * dice.mean()
