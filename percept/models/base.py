@@ -96,8 +96,10 @@ def torchvision_backbone(name: str, weights_path: str | None = None, in_channels
         body = nn.Sequential(dict(kids))
     if in_channels != 3:
         _widen_first_conv(body, in_channels)
+    body.eval()  # probe the channel count without touching BatchNorm statistics
     with torch.no_grad():
         c = body(torch.zeros(1, in_channels, 64, 64)).shape[1]
+    body.train()
     return body, int(c)
 
 

@@ -103,8 +103,8 @@ class ObbKeypointNet(nn.Module):
                 nn.Sequential(_conv(w, 2 * w, 2), _conv(2 * w, 2 * w)),
                 nn.Sequential(_conv(2 * w, 4 * w, 2), _conv(4 * w, 4 * w)),
                 nn.Sequential(_conv(4 * w, 8 * w, 2), _conv(8 * w, 8 * w))])
-            chans = [w, 2 * w, 4 * w, 8 * w]
-            self.lateral = nn.ModuleList([nn.Conv2d(c, 2 * w, 1) for c in chans])
+            # lateral 1x1 convs of the stride-4, 8 and 16 stages (stride 2 feeds only the encoder)
+            self.lateral = nn.ModuleList([nn.Conv2d(c, 2 * w, 1) for c in (2 * w, 4 * w, 8 * w)])
             self.body = None
         else:
             self.body, c = torchvision_backbone(cfg.backbone, cfg.backbone_weights, cfg.in_channels)
@@ -135,9 +135,9 @@ class ObbKeypointNet(nn.Module):
             for stage in self.enc:
                 x = stage(x)
                 feats.append(x)
-            f = self.lateral[3](feats[3])
+            f = self.lateral[2](feats[3])
             for i in (2, 1):  # strides 8, 4: upsample and add the lateral features
-                f = F.interpolate(f, size=feats[i].shape[-2:], mode="bilinear", align_corners=False) + self.lateral[i](feats[i])
+                f = F.interpolate(f, size=feats[i].shape[-2:], mode="bilinear", align_corners=False) + self.lateral[i - 1](feats[i])
             if f.shape[-2:] != size:  # stride 8: pool the stride-4 sum down
                 f = F.adaptive_avg_pool2d(f, size)
         f = self.neck(f)

@@ -89,8 +89,10 @@ class SiameseNet(nn.Module):
         else:
             body, _ = torchvision_backbone(cfg.backbone, cfg.backbone_weights, cfg.in_channels)
             self.branch = nn.Sequential(body, nn.AdaptiveAvgPool2d(cfg.backbone_grid))
+        self.branch.eval()  # probe the flattened size without touching BatchNorm statistics
         with torch.no_grad():
             n_feat = self.branch(torch.zeros(1, cfg.in_channels, *cfg.input_size)).numel()
+        self.branch.train()
         fcs, d = [], n_feat
         for h in cfg.fc_hidden:
             fcs += [nn.Linear(d, h), nn.ReLU(inplace=True)]
@@ -124,9 +126,9 @@ class SiameseNet(nn.Module):
 def pose_loss(t: torch.Tensor, q: torch.Tensor, t_true: torch.Tensor, q_true: torch.Tensor, w: float = 0.99) -> torch.Tensor:
     """``w * RMSE(t) + (1 - w) * RMSE(q)``; t (N, 3) m, q (N, 4) unit. Each sample's
     quaternion error is the smaller of those against q_true and -q_true."""
-    rmse_t = torch.sqrt(((t - t_true) ** 2).mean() + 1e-12)
+    rmse_t = torch.sqrt(((t - t_true) ** 2).mean() + 1e-16)  # eps: a finite gradient at 0
     dq = torch.minimum(((q - q_true) ** 2).sum(1), ((q + q_true) ** 2).sum(1))
-    rmse_q = torch.sqrt(dq.mean() / 4 + 1e-12)
+    rmse_q = torch.sqrt(dq.mean() / 4 + 1e-16)
     return w * rmse_t + (1 - w) * rmse_q
 
 

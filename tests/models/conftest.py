@@ -1,0 +1,10 @@
+"""tests/models: one torch thread, so the shared cores stay usable; fixed seeds."""
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(autouse=True)
+def _seed():
+    torch.manual_seed(0)

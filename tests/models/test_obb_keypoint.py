@@ -1,0 +1,113 @@
+"""Wing loss values, target encoding, and the encode -> decode round trip of the detector."""
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from percept.models import make_model
+from percept.models.obb_keypoint import box_angle, decode, encode_targets, wing_loss
+
+from test_models_build import _det_labels
+
+
+@pytest.mark.parametrize("w, eps, x, expected", [
+    # |x| < w: w ln(1 + |x| / eps)
+    (10.0, 2.0, 1.0, 10 * math.log(1.5)),        # 4.0546511
+    (10.0, 2.0, -3.0, 10 * math.log(2.5)),       # 9.1629073
+    (4.0, 1.0, 0.5, 4 * math.log(1.5)),          # 1.6218604
+    (10.0, 2.0, 0.0, 0.0),
+    # |x| >= w: |x| - C, C = w - w ln(1 + w / eps)
+    (10.0, 2.0, 15.0, 15 - (10 - 10 * math.log(6.0))),  # 22.9175947
+    (4.0, 1.0, -6.0, 6 - (4 - 4 * math.log(5.0))),      # 8.4377516
+    (10.0, 2.0, 10.0, 10 * math.log(6.0)),             # at |x| = w both pieces agree: 17.9175947
+])
+def test_wing_loss_hand_values(w, eps, x, expected):
+    got = float(wing_loss(torch.tensor([x], dtype=torch.float64), w, eps)[0])
+    assert got == pytest.approx(expected, abs=1e-9)
+
+
+def test_wing_loss_literal_numbers():
+    # the same values written out, so a wrong constant in both the code and the formula above is caught
+    got = wing_loss(torch.tensor([1.0, -3.0, 15.0], dtype=torch.float64), 10.0, 2.0).tolist()
+    assert got == pytest.approx([4.0546511, 9.1629073, 22.9175947], abs=1e-6)
+
+
+def test_wing_loss_is_continuous_at_w():
+    x = torch.tensor([10 - 1e-7, 10 + 1e-7], dtype=torch.float64)
+    a, b = wing_loss(x, 10.0, 2.0).tolist()
+    assert abs(a - b) < 1e-5
+
+
+def _outputs_from_targets(tg, num_classes, h, w, offset_scale):
+    """Network outputs that encode exactly the targets (heat-map logits of the target map,
+    offsets written at each object's centre cell)."""
+    n, m = tg["ind"].shape
+    heat = torch.logit(tg["heatmap"].clamp(1e-4, 1 - 1e-4))
+    corners = torch.zeros(n, 8, h * w)
+    kps = torch.zeros(n, 8, h * w)
+    vis = torch.zeros(n, 12, h * w)
+    for b in range(n):
+        for k in range(m):
+            i = tg["ind"][b, k]
+            corners[b, :, i] = tg["corners"][b, k] / offset_scale
+            kps[b, :, i] = tg["keypoints"][b, k] / offset_scale
+            for j in range(4):
+                vis[b, 3 * j + int(tg["visibility"][b, k, j]), i] = 5.0
+    shape = (n, -1, h, w)
+    return {"heatmap": heat, "corners": corners.reshape(shape), "keypoints": kps.reshape(shape),
+            "visibility": vis.reshape(shape)}
+
+
+def test_encode_decode_round_trip():
+    g = torch.Generator().manual_seed(3)
+    H, W = 120, 160
+    model = make_model("obb_keypoint", width=8)
+    cfg = model.config
+    labels = _det_labels(6, H, W, g)
+    tg = encode_targets(labels, (H, W), cfg)
+    assert tg["heatmap"].shape == (6, 3, 30, 40)
+    # exactly one peak of 1 per object, in the channel of its class, at the cell holding its centre
+    for b in range(6):
+        c = int(labels["class_id"][b])
+        assert tg["heatmap"][b].eq(1).sum() == 1 and tg["heatmap"][b, c].max() == 1
+        cu, cv = (labels["corners"][b].mean(0) / cfg.stride).floor().long().tolist()
+        assert int(tg["ind"][b, 0]) == cv * 40 + cu
+    out = _outputs_from_targets(tg, 3, 30, 40, cfg.offset_scale)
+    dets = model.decode(out, score_threshold=0.5)
+    for b in range(6):
+        assert len(dets[b]) == 1
+        d = dets[b][0]
+        assert d.class_id == int(labels["class_id"][b]) and d.score > 0.99
+        assert np.abs(d.corners - labels["corners"][b].numpy()).max() < 0.5
+        assert np.abs(d.keypoints - labels["keypoints"][b].numpy()).max() < 0.5
+        assert d.visibility.tolist() == labels["keypoints_vis"][b].tolist()
+        assert d.corners.shape == d.keypoints.shape == (4, 2) and d.visibility.shape == (4,)
+
+
+def test_two_objects_per_image_and_padding():
+    cfg = make_model("obb_keypoint", width=8).config
+    g = torch.Generator().manual_seed(5)
+    a, b = _det_labels(2, 64, 96, g), _det_labels(2, 64, 96, g)
+    # object a centred at u = 25 px, object b at u = 70 px: their peaks are cells apart
+    a["corners"][:, :, 0] += 25 - a["corners"][:, :, 0].mean(1, keepdim=True)
+    b["corners"][:, :, 0] += 70 - b["corners"][:, :, 0].mean(1, keepdim=True)
+    stacked = {k: torch.stack([a[k], b[k]], 1) for k in a}  # (N=2, M=2, ...)
+    stacked["valid"] = torch.tensor([[True, True], [True, False]])
+    tg = encode_targets(stacked, (64, 96), cfg)
+    assert tg["ind"].shape == (2, 2)
+    assert int(tg["heatmap"][0].eq(1).sum()) == 2 and int(tg["heatmap"][1].eq(1).sum()) == 1
+    dets = decode(_outputs_from_targets(tg, 3, 16, 24, cfg.offset_scale), cfg.stride, cfg.offset_scale, 0.5)
+    assert [len(d) for d in dets] == [2, 1]
+
+
+def test_class_out_of_range_is_an_error():
+    cfg = make_model("obb_keypoint", num_classes=2, width=8).config
+    labels = _det_labels(1, 32, 32, torch.Generator().manual_seed(0))
+    labels["class_id"][:] = 2
+    with pytest.raises(ValueError, match="class_id 2 out of range"):
+        encode_targets(labels, (32, 32), cfg)
+
+
+def test_box_angle():
+    assert box_angle(np.array([[0, 0], [1, 1], [0, 2], [-1, 1]])) == pytest.approx(math.pi / 4)
