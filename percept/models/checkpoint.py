@@ -66,13 +66,19 @@ class CheckpointMeta:
         self.input_size = (int(self.input_size[0]), int(self.input_size[1]))
 
 
+def _short(exc: BaseException, limit: int = 240) -> str:
+    """The first lines of an exception message, at most ``limit`` characters."""
+    text = " ".join(str(exc).split())
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
 def state_digest(state: dict[str, torch.Tensor]) -> str:
     """sha256 over the names, dtypes, shapes and bytes of ``state`` (in sorted name order)."""
     h = hashlib.sha256()
     for k in sorted(state):
         v = state[k].detach().cpu().contiguous()
         h.update(f"{k}|{v.dtype}|{tuple(v.shape)}|".encode())
-        h.update(v.view(torch.uint8).numpy().tobytes() if v.numel() else b"")
+        h.update(v.reshape(-1).view(torch.uint8).numpy().tobytes() if v.numel() else b"")
     return h.hexdigest()
 
 
@@ -110,7 +116,7 @@ def read_checkpoint(path: str | Path) -> dict:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for truncated / corrupt zips
         raise CheckpointError(f"{path}: not a readable checkpoint (corrupt or truncated file?): "
-                              f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}") from None
+                              f"{type(exc).__name__}: {_short(exc)}") from None
     if not isinstance(obj, dict) or obj.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a {FORMAT} checkpoint (format={obj.get('format') if isinstance(obj, dict) else type(obj).__name__!r})")
     missing = [k for k in TOP_KEYS if k not in obj]
@@ -153,7 +159,7 @@ def load_model(path: str | Path, expect_kind: str | None = None, camera_preset: 
         model = cls(from_dict(cls.Config, obj["config"]))
         model.load_state_dict(obj["state_dict"], strict=True)
     except (ConfigError, RuntimeError, ValueError, TypeError) as exc:
-        raise CheckpointError(f"{path}: cannot rebuild {kind!r} from its config and weights: {exc}") from None
+        raise CheckpointError(f"{path}: cannot rebuild {kind!r} from its config and weights: {_short(exc)}") from None
     model.meta = meta
     return model.eval()
 
