@@ -119,22 +119,25 @@ def _widen_first_conv(body: nn.Module, in_channels: int) -> None:
                 return
 
 
-def time_inference(model: nn.Module, shape: tuple[int, ...], threads: int = 1, n: int = 50) -> float:
-    """Median wall time (ms) of one eval-mode, no-grad forward call on a zero tensor ``shape``."""
+def time_inference(model: nn.Module, inputs: tuple[torch.Tensor, ...] | torch.Tensor, threads: int = 1,
+                   n: int = 50) -> dict[str, float]:
+    """Wall time (ms) of one eval-mode, no-grad ``model(*inputs)`` call with ``threads``
+    torch threads: {"median", "min"} over ``n`` calls after 5 warm-up calls. On a shared
+    machine the minimum is the better estimate of the uncontended cost."""
+    inputs = (inputs,) if isinstance(inputs, torch.Tensor) else tuple(inputs)
     old = torch.get_num_threads()
     torch.set_num_threads(threads)
     try:
         model = model.eval()
-        x = torch.zeros(shape)
         ts = []
         with torch.inference_mode():
             for _ in range(5):
-                model(x)
+                model(*inputs)
             for _ in range(n):
                 t0 = time.perf_counter()
-                model(x)
+                model(*inputs)
                 ts.append(time.perf_counter() - t0)
         ts.sort()
-        return 1000 * ts[len(ts) // 2]
+        return {"median": 1000 * ts[len(ts) // 2], "min": 1000 * ts[0]}
     finally:
         torch.set_num_threads(old)

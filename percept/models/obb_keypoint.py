@@ -27,6 +27,10 @@ ms on CPU. Keypoints are regressed with the Wing loss (``wing_w``, ``wing_eps``,
 as the seed does, because it keeps gradients large for errors of a pixel or less.
 
 Input (N, in_channels, H, W), RGB in [0, 1], H and W multiples of ``stride``.
+
+CPU time per call at the obb_keypoints dataset's 160x120 (batch 1, this project's shared
+2-core machine, median / minimum of 60 calls): width 16 (the default, 0.35 M parameters)
+3.8 / 3.6 ms on one thread, 3.4 / 3.1 ms on two; width 24: 6.8 / 6.4 ms; width 8: 2.2 / 1.9 ms.
 """
 from __future__ import annotations
 

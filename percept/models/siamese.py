@@ -26,6 +26,10 @@ At the servo's use, A is the bottleneck image (``P_A = I``): then ``D = inv(P_B)
 inv(T_B) T*`` is exactly the motion in the live end-effector's own frame that reaches the
 bottleneck, ``T_new = T_live @ D``, in any world frame -- the controller needs neither H nor T*.
 
+CPU time per call (both branches and the FC layers, batch 1, 128x128, default config,
+0.40 M parameters; shared 2-core machine, median / minimum of 60 calls): 1.5 / 1.3 ms on one
+thread, 1.1 / 1.0 ms on two.
+
 Loss (seed eq.): ``w RMSE(t in m) + (1 - w) RMSE(q)``, w = 0.99. q and -q are the same
 rotation: the quaternion error of each sample is the smaller of ``|q - q*|`` and
 ``|q + q*|``, so the network is never pushed across the sign flip.

@@ -10,7 +10,19 @@ bottleneck has 16x). Input (N, in_channels, H, W) with H and W multiples of 16; 
 Bilinear upsampling rather than transposed convolutions: fewer weights and no checkerboard
 artefacts, at the same CPU cost for the small widths used here.
 
-CPU TIMING TABLE (to be measured)
+CPU time per call (batch 1, eval mode, no grad, torch 2.14, this project's 2-core machine
+with other jobs running, load average ~2.8; ms as median / minimum of 100 calls, two runs
+where they differed; :func:`percept.models.base.time_inference`)::
+
+    base_channels  params   128x128 1 thread   2 threads   96x128 1 thread   2 threads
+    4              0.12 M   5.9-8.4 / 5.3      4.8-5.3 / 4.0   3.7-4.3 / 3.4    3.7 / 3.1
+    6              0.28 M   8.4-8.6 / 7.9      5.9-6.8 / 5.4   5.8-6.7 / 5.4    5.7 / 4.7
+    8              0.49 M   10.0-11.5 / 8.8    7.7 / 6.7       7.6-8.2 / 6.9    6.7 / 5.6
+
+(16 channels, the first probe's 1.3-2 M-parameter size: 16-22 ms at one thread.) The issue's
+budget is 10 ms per call: the default ``base_channels=6`` stays under it at 128x128 on one
+thread with ~1.5 ms to spare for pre/post-processing; 8 fits only at 96x128 or with two
+threads; 4 is the choice if the budget must hold under heavy load.
 """
 from __future__ import annotations
 
