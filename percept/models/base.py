@@ -22,6 +22,7 @@ ConfigError: unknown key(s) ['base_chanels'] in UNetConfig; valid keys: [...]
 from __future__ import annotations
 
 import dataclasses
+from collections import OrderedDict
 import time
 from pathlib import Path
 from typing import Any
@@ -93,7 +94,7 @@ def torchvision_backbone(name: str, weights_path: str | None = None, in_channels
         body = net.features
     else:  # resnet-like: everything up to the global pooling
         kids = [(k, m) for k, m in net.named_children() if k not in ("avgpool", "fc")]
-        body = nn.Sequential(dict(kids))
+        body = nn.Sequential(OrderedDict(kids))
     if in_channels != 3:
         _widen_first_conv(body, in_channels)
     body.eval()  # probe the channel count without touching BatchNorm statistics
