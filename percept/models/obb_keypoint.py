@@ -295,6 +295,7 @@ def decode(outputs: dict, stride: int, offset_scale: float, score_threshold: flo
     corners = _gather(outputs["corners"].detach().float(), cell).reshape(n, k, N_POINTS, 2) * offset_scale + centre[:, :, None]
     kps = _gather(outputs["keypoints"].detach().float(), cell).reshape(n, k, N_POINTS, 2) * offset_scale + centre[:, :, None]
     vis = _gather(outputs["visibility"].detach().float(), cell).reshape(n, k, N_POINTS, N_VIS).argmax(-1)
+    scores, cls, corners, kps, vis = (a.cpu() for a in (scores, cls, corners, kps, vis))
     out = []
     for b in range(n):
         keep = (scores[b] >= score_threshold).nonzero().flatten().tolist()

@@ -12,7 +12,7 @@ artefacts, at the same CPU cost for the small widths used here.
 
 CPU time per call (batch 1, eval mode, no grad, torch 2.14, this project's 2-core machine
 with other jobs running, load average ~2.8; ms as median / minimum of 100 calls, two runs
-where they differed; :func:`percept.models.base.time_inference`)::
+where they differed; ``python -m percept.models.timing --unet-channels 4 6 8``)::
 
     base_channels  params   128x128 1 thread   2 threads   96x128 1 thread   2 threads
     4              0.12 M   5.9-8.4 / 5.3      4.8-5.3 / 4.0   3.7-4.3 / 3.4    3.7 / 3.1
@@ -22,7 +22,8 @@ where they differed; :func:`percept.models.base.time_inference`)::
 (16 channels, the first probe's 1.3-2 M-parameter size: 16-22 ms at one thread.) The issue's
 budget is 10 ms per call: the default ``base_channels=6`` stays under it at 128x128 on one
 thread with ~1.5 ms to spare for pre/post-processing; 8 fits only at 96x128 or with two
-threads; 4 is the choice if the budget must hold under heavy load.
+threads; 4 is the choice if the budget must hold under heavy load. (At load average 4 the
+same command gave medians up to twice these and minima within ~10 % of them.)
 """
 from __future__ import annotations
 

@@ -39,3 +39,13 @@ def test_models_with_backbones_run():
 def test_doctests(name):
     res = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
     assert res.failed == 0
+
+
+def test_timing_report_shape():
+    from percept.models.timing import measure
+
+    out = measure(unet_channels=(4,), threads=(1,), n=2)
+    assert set(out) == {"unet[base_channels=4] 128x128", "unet[base_channels=4] 96x128", "obb_keypoint 120x160",
+                        "siamese 128x128", "load_average"}
+    t = out["siamese 128x128"]["1_threads"]
+    assert 0 < t["min"] <= t["median"]
