@@ -16,8 +16,8 @@ valid ones, an unknown config key is a :class:`percept.strict.ConfigError` namin
 class sets ``kind`` and ``Config`` and is decorated with ``@register_model``.
 
 Every model can take a pretrained torchvision encoder where a user has its weights file
-(``backbone="resnet18", backbone_weights="/path/state_dict.pt"``; the U-Net excepted);
-the default is none and nothing is ever downloaded.
+(``backbone="resnet18", backbone_weights="/path/state_dict.pt"``; the U-Net takes ResNets
+only, as its four down stages); the default is none and nothing is ever downloaded.
 
 Checkpoint file format (:mod:`percept.models.checkpoint`): one ``torch.save`` file of plain
 values and tensors, read with ``torch.load(weights_only=True)``:

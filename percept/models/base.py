@@ -70,16 +70,9 @@ def _load_all() -> None:
 
 # -- optional pretrained torchvision backbone -------------------------------------------------
 
-def torchvision_backbone(name: str, weights_path: str | None = None, in_channels: int = 3) -> tuple[nn.Module, int]:
-    """A torchvision classification network cut before its pooling/classifier: a module
-    mapping (N, in_channels, H, W) to a feature map (N, C, H/s, W/s), and C.
-
-    name: a torchvision model builder (``"resnet18"``, ``"mobilenet_v3_small"``, ...), built
-    with ``weights=None`` -- nothing is downloaded. weights_path: a local ``state_dict`` file
-    of that model (e.g. one the user saved from torchvision's pretrained weights), loaded with
-    ``torch.load(weights_only=True)``. in_channels 4 (RGB-D): the first convolution gets a
-    fourth input channel, initialised to the mean of the RGB filters.
-    """
+def _torchvision_net(name: str, weights_path: str | None, in_channels: int) -> nn.Module:
+    """torchvision model ``name`` built with ``weights=None`` (nothing is downloaded), then
+    given the local state_dict ``weights_path`` if any, its first conv widened to ``in_channels``."""
     import torchvision
 
     try:
@@ -90,18 +83,56 @@ def torchvision_backbone(name: str, weights_path: str | None = None, in_channels
     if weights_path is not None:
         state = torch.load(Path(weights_path), map_location="cpu", weights_only=True)
         net.load_state_dict(state)
+    if in_channels != 3:
+        _widen_first_conv(net, in_channels)
+    return net
+
+
+def _channels(body: nn.Module, in_channels: int, x: torch.Tensor | None = None) -> int:
+    body.eval()  # probe the channel count without touching BatchNorm statistics
+    with torch.no_grad():
+        c = body(torch.zeros(1, in_channels, 64, 64) if x is None else x).shape[1]
+    body.train()
+    return int(c)
+
+
+def torchvision_backbone(name: str, weights_path: str | None = None, in_channels: int = 3) -> tuple[nn.Module, int]:
+    """A torchvision classification network cut before its pooling/classifier: a module
+    mapping (N, in_channels, H, W) to a feature map (N, C, H/s, W/s), and C.
+
+    name: a torchvision model builder (``"resnet18"``, ``"mobilenet_v3_small"``, ...), built
+    with ``weights=None`` -- nothing is downloaded. weights_path: a local ``state_dict`` file
+    of that model (e.g. one the user saved from torchvision's pretrained weights), loaded with
+    ``torch.load(weights_only=True)``. in_channels 4 (RGB-D): the first convolution gets a
+    fourth input channel, initialised to the mean of the RGB filters.
+    """
+    net = _torchvision_net(name, weights_path, in_channels)
     if hasattr(net, "features"):  # mobilenet, efficientnet, vgg, ...
         body = net.features
     else:  # resnet-like: everything up to the global pooling
         kids = [(k, m) for k, m in net.named_children() if k not in ("avgpool", "fc")]
         body = nn.Sequential(OrderedDict(kids))
-    if in_channels != 3:
-        _widen_first_conv(body, in_channels)
-    body.eval()  # probe the channel count without touching BatchNorm statistics
-    with torch.no_grad():
-        c = body(torch.zeros(1, in_channels, 64, 64)).shape[1]
-    body.train()
-    return body, int(c)
+    return body, _channels(body, in_channels)
+
+
+def torchvision_resnet_stages(name: str, weights_path: str | None = None,
+                              in_channels: int = 3) -> tuple[list[nn.Module], list[int]]:
+    """A torchvision ResNet split into five stages at strides 2, 4, 8, 16, 32 (stem,
+    maxpool + layer1, layer2, layer3, layer4) and their output channels -- the encoder of a
+    U-Net. Same ``weights_path`` / ``in_channels`` rules as :func:`torchvision_backbone`."""
+    net = _torchvision_net(name, weights_path, in_channels)
+    if not all(hasattr(net, k) for k in ("conv1", "bn1", "relu", "maxpool", "layer1", "layer4")):
+        raise ValueError(f"backbone {name!r} is not ResNet-like (the U-Net encoder needs conv1 ... layer4)")
+    stages = [nn.Sequential(net.conv1, net.bn1, net.relu), nn.Sequential(net.maxpool, net.layer1),
+              net.layer2, net.layer3, net.layer4]
+    chans, x = [], torch.zeros(1, in_channels, 64, 64)
+    for st in stages:
+        chans.append(_channels(st, x.shape[1], x))
+        st.eval()
+        with torch.no_grad():
+            x = st(x)
+        st.train()
+    return stages, chans
 
 
 def _widen_first_conv(body: nn.Module, in_channels: int) -> None:

@@ -33,25 +33,26 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from percept.models.base import register_model
+from percept.models.base import register_model, torchvision_resnet_stages
 
 
 @dataclass
 class UNetConfig:
     """in_channels: 3 (RGB) or 4 (RGB-D). base_channels: width of the first stage.
-    backbone: not offered for the U-Net (its skips need every scale); must stay None."""
+    backbone: optional torchvision ResNet (e.g. "resnet18") whose stem and layer1-3 are the
+    four down stages and layer4 the bottleneck (then H, W must be multiples of 32);
+    backbone_weights: a local state_dict file for it (nothing is downloaded)."""
 
     in_channels: int = 3
     base_channels: int = 6
     backbone: str | None = None
+    backbone_weights: str | None = None
 
     def __post_init__(self) -> None:
         if self.in_channels not in (1, 3, 4):
             raise ValueError(f"in_channels must be 1, 3 or 4, got {self.in_channels}")
         if self.base_channels < 1:
             raise ValueError("base_channels must be >= 1")
-        if self.backbone is not None:
-            raise ValueError("unet takes no pretrained backbone (backbone must be None)")
 
 
 def conv_block(c_in: int, c_out: int) -> nn.Sequential:
@@ -69,12 +70,24 @@ class UNet(nn.Module):
     def __init__(self, config: UNetConfig):
         super().__init__()
         self.config = config
-        c = [config.base_channels * 2 ** i for i in range(5)]
-        self.down = nn.ModuleList([conv_block(config.in_channels, c[0])] + [conv_block(c[i], c[i + 1]) for i in range(3)])
-        self.mid = conv_block(c[3], c[4])
-        # up stage i: upsample depth i+1's output, concatenate depth i's skip
-        self.up = nn.ModuleList([conv_block(c[i + 1] + c[i], c[i]) for i in range(4)])
-        self.head = nn.Conv2d(c[0], 1, 1)
+        b = config.base_channels
+        if config.backbone is None:
+            c = [b * 2 ** i for i in range(5)]
+            self.down = nn.ModuleList([conv_block(config.in_channels, c[0])] + [conv_block(c[i], c[i + 1]) for i in range(3)])
+            self.mid = conv_block(c[3], c[4])
+            up_out = c[:4]
+            self.final = None
+        else:
+            stages, c = torchvision_resnet_stages(config.backbone, config.backbone_weights, config.in_channels)
+            self.down, self.mid = nn.ModuleList(stages[:4]), stages[4]
+            up_out = [b * 2 ** i for i in range(4)]
+            # the encoder's first stage is at stride 2: one more upsampling back to full size
+            self.final = conv_block(up_out[0], b)
+            self.multiple = 32
+        # up stage i: upsample the stage below's output, concatenate down stage i's skip
+        below = [up_out[1], up_out[2], up_out[3], c[4]]
+        self.up = nn.ModuleList([conv_block(below[i] + c[i], up_out[i]) for i in range(4)])
+        self.head = nn.Conv2d(b if self.final is not None else up_out[0], 1, 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """(N, C, H, W) -> (N, 1, H, W) logits."""
@@ -85,11 +98,14 @@ class UNet(nn.Module):
         for block in self.down:
             x = block(x)
             skips.append(x)
-            x = F.max_pool2d(x, 2)
+            if self.final is None:
+                x = F.max_pool2d(x, 2)  # (the ResNet stages downsample themselves)
         x = self.mid(x)
         for i in reversed(range(4)):
-            x = F.interpolate(x, scale_factor=2.0, mode="bilinear", align_corners=False)
+            x = F.interpolate(x, size=skips[i].shape[-2:], mode="bilinear", align_corners=False)
             x = self.up[i](torch.cat([x, skips[i]], 1))
+        if self.final is not None:
+            x = self.final(F.interpolate(x, size=(h, w), mode="bilinear", align_corners=False))
         return self.head(x)
 
 

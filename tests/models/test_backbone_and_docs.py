@@ -30,8 +30,14 @@ def test_models_with_backbones_run():
     sia = make_model("siamese", input_size=[64, 64], backbone="mobilenet_v3_small", backbone_grid=[2, 2])
     t, q = sia(torch.rand(2, 3, 64, 64), torch.rand(2, 3, 64, 64))
     assert t.shape == (2, 3) and q.shape == (2, 4)
-    with pytest.raises(Exception, match="backbone must be None"):
-        make_model("unet", backbone="resnet18")
+    unet = make_model("unet", base_channels=4, backbone="resnet18")
+    assert unet(torch.rand(1, 3, 64, 96)).shape == (1, 1, 64, 96)
+    unet(torch.rand(2, 3, 32, 32)).mean().backward()
+    assert unet.down[0][0].weight.grad is not None
+    with pytest.raises(ValueError, match="multiples of 32"):
+        unet(torch.rand(1, 3, 48, 48))
+    with pytest.raises(Exception, match="not ResNet-like"):
+        make_model("unet", backbone="mobilenet_v3_small")
 
 
 @pytest.mark.parametrize("name", ["percept.models.base", "percept.models.unet", "percept.models.obb_keypoint",
