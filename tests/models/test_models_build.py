@@ -10,6 +10,8 @@ from percept.models.siamese import SiameseNet, targets_from_labels
 from percept.models.unet import UNet, segmentation_loss
 from percept.strict import ConfigError
 
+from models_helpers import det_labels
+
 TINY = {
     "unet": {"base_channels": 4},
     "obb_keypoint": {"width": 8},
@@ -48,20 +50,6 @@ def test_unet_forward_backward():
     assert make_model("unet", in_channels=4, base_channels=4)(torch.rand(1, 4, 32, 32)).shape == (1, 1, 32, 32)
 
 
-def _det_labels(n, H, W, g):
-    """n random boxes of 12-20 px side at random centres and yaws, one per image."""
-    c = torch.rand(n, 2, generator=g) * torch.tensor([W - 24.0, H - 24.0]) + 12
-    half = torch.rand(n, 1, generator=g) * 4 + 6
-    yaw = torch.rand(n, generator=g) * 6.28
-    base = torch.tensor([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    R = torch.stack([torch.stack([yaw.cos(), -yaw.sin()], -1), torch.stack([yaw.sin(), yaw.cos()], -1)], -2)
-    corners = c[:, None] + half[:, :, None] * (base[None] @ R.transpose(1, 2))
-    kps = torch.stack([c, (corners[:, 1] + corners[:, 2]) / 2, (corners[:, 2] + corners[:, 3]) / 2,
-                       (corners[:, 3] + corners[:, 0]) / 2], 1)
-    return {"class_id": torch.randint(0, 3, (n,), generator=g), "corners": corners, "keypoints": kps,
-            "keypoints_vis": torch.randint(0, 3, (n, 4), generator=g)}
-
-
 def test_obb_keypoint_forward_backward():
     m = make_model("obb_keypoint", **TINY["obb_keypoint"])
     x = torch.rand(2, 3, 48, 64)
@@ -69,7 +57,7 @@ def test_obb_keypoint_forward_backward():
     assert out["heatmap"].shape == (2, 3, 12, 16)
     assert out["corners"].shape == out["keypoints"].shape == (2, 8, 12, 16)
     assert out["visibility"].shape == (2, 12, 12, 16)
-    loss, parts = m.loss(out, m.encode_targets(_det_labels(2, 48, 64, torch.Generator().manual_seed(1)), (48, 64)))
+    loss, parts = m.loss(out, m.encode_targets(det_labels(2, 48, 64, torch.Generator().manual_seed(1)), (48, 64)))
     assert set(parts) == {"heatmap", "corners", "keypoints", "visibility"}
     loss.backward()
     _grads_ok(m)
@@ -127,7 +115,7 @@ def test_obb_keypoint_overfits_one_batch():
     g = torch.Generator().manual_seed(0)
     x = torch.rand(2, 3, 32, 32, generator=g)
     m = make_model("obb_keypoint", width=8).train()
-    tg = m.encode_targets(_det_labels(2, 32, 32, g), (32, 32))
+    tg = m.encode_targets(det_labels(2, 32, 32, g), (32, 32))
     first, last = _overfit(m, lambda: m.loss(m(x), tg)[0], 300, 1e-2)
     assert last < first / 10, (first, last)
 

@@ -11,7 +11,7 @@ from percept.geometry.so3 import euler_xyz_to_mat
 from percept.models import make_model
 from percept.models.siamese import prediction_to_label, targets_from_labels
 
-from test_obb_keypoint import _outputs_from_targets
+from models_helpers import outputs_from_targets
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,7 @@ def test_detector_targets_round_trip_on_dataset_labels(roots):
     model = make_model("obb_keypoint", width=8)
     H, W = batch["image"].shape[-2:]
     tg = model.encode_targets(batch, (H, W))
-    out = _outputs_from_targets(tg, 3, H // 4, W // 4, model.config.offset_scale)
+    out = outputs_from_targets(tg, 3, H // 4, W // 4, model.config.offset_scale)
     dets = model.decode(out, score_threshold=0.5)
     for b, d in enumerate(dets):
         assert len(d) == 1 and d[0].class_id == int(batch["class_id"][b])

@@ -8,7 +8,7 @@ import torch
 from percept.models import make_model
 from percept.models.obb_keypoint import box_angle, decode, encode_targets, wing_loss
 
-from test_models_build import _det_labels
+from models_helpers import det_labels, outputs_from_targets
 
 
 @pytest.mark.parametrize("w, eps, x, expected", [
@@ -39,32 +39,12 @@ def test_wing_loss_is_continuous_at_w():
     assert abs(a - b) < 1e-5
 
 
-def _outputs_from_targets(tg, num_classes, h, w, offset_scale):
-    """Network outputs that encode exactly the targets (heat-map logits of the target map,
-    offsets written at each object's centre cell)."""
-    n, m = tg["ind"].shape
-    heat = torch.logit(tg["heatmap"].clamp(1e-4, 1 - 1e-4))
-    corners = torch.zeros(n, 8, h * w)
-    kps = torch.zeros(n, 8, h * w)
-    vis = torch.zeros(n, 12, h * w)
-    for b in range(n):
-        for k in range(m):
-            i = tg["ind"][b, k]
-            corners[b, :, i] = tg["corners"][b, k] / offset_scale
-            kps[b, :, i] = tg["keypoints"][b, k] / offset_scale
-            for j in range(4):
-                vis[b, 3 * j + int(tg["visibility"][b, k, j]), i] = 5.0
-    shape = (n, -1, h, w)
-    return {"heatmap": heat, "corners": corners.reshape(shape), "keypoints": kps.reshape(shape),
-            "visibility": vis.reshape(shape)}
-
-
 def test_encode_decode_round_trip():
     g = torch.Generator().manual_seed(3)
     H, W = 120, 160
     model = make_model("obb_keypoint", width=8)
     cfg = model.config
-    labels = _det_labels(6, H, W, g)
+    labels = det_labels(6, H, W, g)
     tg = encode_targets(labels, (H, W), cfg)
     assert tg["heatmap"].shape == (6, 3, 30, 40)
     # exactly one peak of 1 per object, in the channel of its class, at the cell holding its centre
@@ -73,7 +53,7 @@ def test_encode_decode_round_trip():
         assert tg["heatmap"][b].eq(1).sum() == 1 and tg["heatmap"][b, c].max() == 1
         cu, cv = (labels["corners"][b].mean(0) / cfg.stride).floor().long().tolist()
         assert int(tg["ind"][b, 0]) == cv * 40 + cu
-    out = _outputs_from_targets(tg, 3, 30, 40, cfg.offset_scale)
+    out = outputs_from_targets(tg, 3, 30, 40, cfg.offset_scale)
     dets = model.decode(out, score_threshold=0.5)
     for b in range(6):
         assert len(dets[b]) == 1
@@ -88,7 +68,7 @@ def test_encode_decode_round_trip():
 def test_two_objects_per_image_and_padding():
     cfg = make_model("obb_keypoint", width=8).config
     g = torch.Generator().manual_seed(5)
-    a, b = _det_labels(2, 64, 96, g), _det_labels(2, 64, 96, g)
+    a, b = det_labels(2, 64, 96, g), det_labels(2, 64, 96, g)
     # object a centred at u = 25 px, object b at u = 70 px: their peaks are cells apart
     a["corners"][:, :, 0] += 25 - a["corners"][:, :, 0].mean(1, keepdim=True)
     b["corners"][:, :, 0] += 70 - b["corners"][:, :, 0].mean(1, keepdim=True)
@@ -97,13 +77,13 @@ def test_two_objects_per_image_and_padding():
     tg = encode_targets(stacked, (64, 96), cfg)
     assert tg["ind"].shape == (2, 2)
     assert int(tg["heatmap"][0].eq(1).sum()) == 2 and int(tg["heatmap"][1].eq(1).sum()) == 1
-    dets = decode(_outputs_from_targets(tg, 3, 16, 24, cfg.offset_scale), cfg.stride, cfg.offset_scale, 0.5)
+    dets = decode(outputs_from_targets(tg, 3, 16, 24, cfg.offset_scale), cfg.stride, cfg.offset_scale, 0.5)
     assert [len(d) for d in dets] == [2, 1]
 
 
 def test_class_out_of_range_is_an_error():
     cfg = make_model("obb_keypoint", num_classes=2, width=8).config
-    labels = _det_labels(1, 32, 32, torch.Generator().manual_seed(0))
+    labels = det_labels(1, 32, 32, torch.Generator().manual_seed(0))
     labels["class_id"][:] = 2
     with pytest.raises(ValueError, match="class_id 2 out of range"):
         encode_targets(labels, (32, 32), cfg)
