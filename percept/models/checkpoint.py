@@ -158,7 +158,7 @@ def load_model(path: str | Path, expect_kind: str | None = None, camera_preset: 
     try:
         model = cls(from_dict(cls.Config, obj["config"]))
         model.load_state_dict(obj["state_dict"], strict=True)
-    except (ConfigError, RuntimeError, ValueError, TypeError) as exc:
+    except (ConfigError, RuntimeError, ValueError, TypeError, KeyError) as exc:
         raise CheckpointError(f"{path}: cannot rebuild {kind!r} from its config and weights: {_short(exc)}") from None
     model.meta = meta
     return model.eval()

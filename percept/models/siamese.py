@@ -20,7 +20,8 @@ rotation error would reappear as a translation error. The network therefore regr
 the same motion expressed in the bottleneck end-effector frame E*
 (:func:`label_to_net`; :func:`net_to_label` maps back), whose translation
 ``t_A - R_D t_B`` is bounded by the perturbation ranges and nearly decoupled from the
-rotation. The conversion needs only the per-class constant ``T*``
+rotation (on 600 pairs of a 60-image pose_pairs set at the default ranges: |t| median
+20.0 mm, max 52.2 mm in the label frame; 7.8 mm, max 19.5 mm in E*). The conversion needs only the per-class constant ``T*``
 (``meta.classes[i].T_HE_bottleneck``; for labels in the camera frame use ``T_HC* = T* T_EC``).
 At the servo's use, A is the bottleneck image (``P_A = I``): then ``D = inv(P_B) =
 inv(T_B) T*`` is exactly the motion in the live end-effector's own frame that reaches the
