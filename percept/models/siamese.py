@@ -13,16 +13,16 @@ the whole image for M_whole; ``in_channels=4`` adds depth in metres), H, W = ``i
     T_delta = T* D inv(T*),   D = P_A inv(P_B)
 
 so the label's translation is ``R* t_D + (I - R* R_D R*^T) t*``: it carries the lever arm of
-the rotation about H's origin, ``t*`` being the bottleneck position ~12 cm above the
-receptacle (a 5 deg rotation alone moves it by ~10 mm, against at most 11 mm of actual
+the rotation about H's origin, ``t*`` being the bottleneck position 13.6 cm from it for the
+D-sub parts (a 5 deg rotation alone moves it by ~12 mm, against at most 11 mm of actual
 perturbation). Regressed in H, the network would have to learn that coupling, and every
 rotation error would reappear as a translation error. The network therefore regresses ``D``,
 the same motion expressed in the bottleneck end-effector frame E*
 (:func:`label_to_net`; :func:`net_to_label` maps back), whose translation
 ``t_A - R_D t_B`` is bounded by the perturbation ranges and nearly decoupled from the
 rotation (on 600 pairs of a 60-image pose_pairs set at the default ranges: |t| median
-20.0 mm, max 52.2 mm in the label frame; 7.8 mm, max 19.5 mm in E*). The conversion needs only the per-class constant ``T*``
-(``meta.classes[i].T_HE_bottleneck``; for labels in the camera frame use ``T_HC* = T* T_EC``).
+20.0 mm, max 52.2 mm in the label frame; 7.8 mm, max 19.5 mm in E*). The conversion needs
+only the per-class constant ``T*`` (``meta.classes[i].T_HE_bottleneck``; for labels in the camera frame use ``T_HC* = T* T_EC``).
 At the servo's use, A is the bottleneck image (``P_A = I``): then ``D = inv(P_B) =
 inv(T_B) T*`` is exactly the motion in the live end-effector's own frame that reaches the
 bottleneck, ``T_new = T_live @ D``, in any world frame -- the controller needs neither H nor T*.
