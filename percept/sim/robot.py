@@ -105,40 +105,11 @@ class EndEffector(Protocol):
     impedance controller can implement the same methods and replace the floating body."""
 
     def target_path(self, T0: np.ndarray, T1: np.ndarray) -> Callable[[float], None]: ...
-    def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None:
-        """Task-space stiffness K_t (3,) N/m along world x, y, z and K_r Nm/rad, damping
-        D_t (3,) N s/m and D_r Nm s/rad, from now on (a commanded impedance). For these
-        Cartesian joints they are the joints' spring and damping, so the law
-        ``F = K (x_d - x) - D xdot`` holds with the new gains at the next physics step."""
-        m = self.model
-        m.jnt_stiffness[self.jid_t] = np.asarray(K_t, float)
-        m.jnt_stiffness[self.jid_r] = float(K_r)
-        m.dof_damping[self.dof_t] = np.asarray(D_t, float)
-        m.dof_damping[self.dof_r] = float(D_r)
-        self._gains_changed = True
-
-    def restore_gains(self) -> None:
-        """Back to the configured impedance (exactly the compiled values)."""
-        if self._gains_changed:
-            m = self.model
-            K_t, K_r, D_t, D_r = self._configured
-            m.jnt_stiffness[self.jid_t] = K_t
-            m.jnt_stiffness[self.jid_r] = K_r
-            m.dof_damping[self.dof_t] = D_t
-            m.dof_damping[self.dof_r] = D_r
-            self._gains_changed = False
-
-    def gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
-        """(K_t (3,), K_r, D_t (3,), D_r (3,)) now in force (N/m, Nm/rad, N s/m, Nm s/rad)."""
-        return self._read_gains()
-
-    def configured_gains(self) -> tuple[np.ndarray, float, np.ndarray, float]:
-        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) as configured (compiled)."""
-        K_t, K_r, D_t, D_r = self._configured
-        return K_t.copy(), K_r, D_t.copy(), float(D_r[0])
-
-    def set_gripper(self, width: float) -> None: ...
     def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None: ...
+    def restore_gains(self) -> None: ...
+    def gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]: ...
+    def configured_gains(self) -> tuple[np.ndarray, float, np.ndarray, float]: ...
+    def set_gripper(self, width: float) -> None: ...
     def set_overlay(self, t: float, gripper_closed: bool, force: np.ndarray | None = None,
                     torque: np.ndarray | None = None) -> None: ...
     def place(self, T_BE: np.ndarray, width: float) -> None: ...
