@@ -24,7 +24,7 @@ from percept.data.format import SCHEMA_VERSION
 from percept.data.obb_keypoints import ObbKeypointsConfig, ObbKeypointsGenerator
 from percept.data.pose_pairs import PosePairsConfig, PosePairsGenerator
 from percept.data.ring_seg import RingSegConfig, RingSegGenerator
-from percept.strict import ConfigError, check_types, from_dict, to_plain
+from percept.strict import ConfigError, check_keys, check_types, from_dict, to_plain
 from percept.util.registry import Registry
 from percept.util.shard import parse_shard
 
@@ -119,10 +119,8 @@ def generate_config_from_dict(values: Mapping[str, Any]) -> GenerateConfig:
         raise ConfigError("generate config needs a 'dataset' section (with 'kind')")
     kind, ds = dataset_config_from_dict(values.pop("dataset"))
     values.pop("kind", None)
-    valid = {f.name for f in dataclasses.fields(GenerateConfig)} - {"kind", "dataset"}
-    unknown = sorted(set(values) - valid)
-    if unknown:
-        raise ConfigError(f"unknown key(s) {unknown} in generate config; valid keys: {sorted(valid | {'dataset'})}")
+    valid = {f.name for f in dataclasses.fields(GenerateConfig)} - {"kind"}
+    check_keys(values, valid, "generate config")
     try:
         return GenerateConfig(kind=kind, dataset=ds, **values)
     except TypeError as exc:

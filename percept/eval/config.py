@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from percept.strict import ConfigError, check_types, from_dict, to_plain
+from percept.strict import ConfigError, check_keys, check_types, from_dict, to_plain
 from percept.util.shard import parse_shard
 
 #: Keys of ``cell`` (the one cell of ``suite=adhoc``).
@@ -64,9 +64,7 @@ class EvalConfig:
             raise ConfigError(f"eval config.suite must be a name or a suite body, got {self.suite!r}")
         if not isinstance(self.cell, Mapping):
             raise ConfigError(f"eval config.cell must be a mapping with keys {list(CELL_KEYS)}, got {self.cell!r}")
-        unknown = sorted(set(self.cell) - set(CELL_KEYS))
-        if unknown:
-            raise ConfigError(f"unknown key(s) {unknown} in eval config.cell; valid keys: {list(CELL_KEYS)}")
+        check_keys(self.cell, CELL_KEYS, "eval config.cell")
         self.cell = {k: v for k, v in self.cell.items() if v is not None}
         if self.shard is not None:
             self.shard = str(self.shard)

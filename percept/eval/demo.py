@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
 from percept.control.motion import reached, step_toward
+from percept.util.io import write_json_atomic
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.sim.env import Command, EnvConfig, InsertionEnv
 from percept.sim.scene import CameraSpec, SceneConfig, default_cameras
@@ -103,11 +103,11 @@ def main(argv: list[str] | None = None) -> dict:
     if frames:
         import imageio.v2 as imageio
 
-        tmp = out / "demo.tmp.mp4"
-        imageio.mimsave(tmp, frames[::2], fps=10, macro_block_size=8)
-        os.replace(tmp, out / "demo.mp4")
+        from percept.util.io import write_file_atomic
+
+        write_file_atomic(out / "demo.mp4", lambda tmp: imageio.mimsave(tmp, frames[::2], fps=10, macro_block_size=8))
         result["video"] = str(out / "demo.mp4")
-    (out / "result.json").write_text(json.dumps(result, indent=2))
+    write_json_atomic(out / "result.json", result, indent=2)
     print(json.dumps(result, indent=2))
     env.close()
     return result
