@@ -111,6 +111,20 @@ def _scalar_type(hint: Any) -> type | None:
     return None
 
 
+def drop_nulls(values: Any) -> Any:
+    """Mappings with every ``None`` value removed, recursively: in a config file ``null``
+    means "the dataclass default", so files can list every key without repeating defaults.
+
+    >>> drop_nulls({"a": None, "b": {"c": None, "d": 1}, "e": [None, {"f": None}]})
+    {'b': {'d': 1}, 'e': [None, {}]}
+    """
+    if isinstance(values, Mapping):
+        return {k: drop_nulls(v) for k, v in values.items() if v is not None}
+    if isinstance(values, (list, tuple)):
+        return [drop_nulls(v) for v in values]
+    return values
+
+
 def check_types(obj: Any, where: str = "") -> None:
     """Raise :class:`ConfigError` naming the first scalar field of dataclass ``obj`` whose
     value does not have its declared type (``n="abc"`` for ``n: int``). ints pass for

@@ -24,7 +24,7 @@ from percept.data.format import SCHEMA_VERSION
 from percept.data.obb_keypoints import ObbKeypointsConfig, ObbKeypointsGenerator
 from percept.data.pose_pairs import PosePairsConfig, PosePairsGenerator
 from percept.data.ring_seg import RingSegConfig, RingSegGenerator
-from percept.strict import ConfigError, check_keys, check_types, from_dict, to_plain
+from percept.strict import ConfigError, check_keys, check_types, drop_nulls, from_dict, to_plain
 from percept.util.registry import Registry
 from percept.util.shard import parse_shard
 
@@ -100,11 +100,25 @@ class GenerateConfig:
 
 
 def dataset_config_from_dict(values: Mapping[str, Any]) -> tuple[str, KindConfig]:
-    values = dict(values)
+    """(kind, its Config) from a mapping; ``None`` values mean the defaults (see
+    ``configs/dataset/*.yaml``). A camera given in part keeps the kind's preset and, unless
+    a size or scale is given, its scale: ``dataset.camera.width=64 dataset.camera.height=64``
+    renders the kind's camera at 64 x 64."""
+    values = drop_nulls(dict(to_plain(values)))
     kind = values.pop("kind", None)
     if kind not in KINDS:
         raise ConfigError(f"dataset.kind must be one of {KINDS.names()}, got {kind!r}")
-    return kind, from_dict(KINDS.get(kind)[0], values, "dataset")
+    cls = KINDS.get(kind)[0]
+    cam = values.get("camera")
+    if isinstance(cam, Mapping):
+        default = cls().camera
+        cam = dict(cam)
+        if default.preset and "preset" not in cam:
+            cam["preset"] = default.preset
+            if not {"scale", "width", "height"} & set(cam):
+                cam["scale"] = default.scale
+        values["camera"] = cam
+    return kind, from_dict(cls, values, "dataset")
 
 
 def generate_config_from_dict(values: Mapping[str, Any]) -> GenerateConfig:

@@ -23,9 +23,7 @@ def tiny_config(kind: str, root: str | Path, n: int = 8, shard_size: int = 4, si
     """GenerateConfig of a tiny ``kind`` dataset in ``root/<kind>`` (dataset overrides as kwargs)."""
     KINDS.get(kind)  # an unknown kind raises, listing the valid ones
     ds = {"kind": kind, **dataset}
-    cam = dict(ds.pop("camera", {}) or {})
-    if "name" not in cam:  # the kind's own camera preset, at the tiny size
-        cam.setdefault("preset", KINDS.get(kind)[0]().camera.preset)
+    cam = dict(ds.pop("camera", {}) or {})  # the kind's own camera preset (kept by the config builder)
     cam.setdefault("width", size)
     cam.setdefault("height", size)
     ds["camera"] = cam
