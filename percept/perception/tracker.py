@@ -1,0 +1,409 @@
+"""Zero-shot model-based 6-DoF tracker (ICG-style: sparse viewpoint model, depth + region).
+
+Needs only the part's mesh (:mod:`percept.perception.tracker_model`) and each camera's
+intrinsics and believed pose ``T_BC``. Each :meth:`Tracker.update` refines the object pose
+``T_BO`` from the previous one by Gauss-Newton on two modalities, fused over all cameras:
+
+* **depth**: point-to-plane residuals ``n . (p - q)`` between the closest view's surface
+  points p (normals n) and the back-projected depth q, found by searching a small pixel
+  window around each projected model point for the nearest measured point; correspondences
+  farther than a gate (shrinking over the iterations) are dropped and the rest are Huber
+  weighted, so parts hidden by the gripper or the table simply drop out;
+* **region**: correspondence lines through the projected contour points along the
+  silhouette's normal; colour histograms give the edge position along each line
+  (:mod:`percept.perception.tracker_region`) and the residual is the projected contour
+  point's distance from it along the line (pixels). Lines whose centre is seen closer than
+  the model predicts (an occluder) are skipped.
+
+The pose is perturbed on the right, ``T_BO <- T_BO @ se3_exp(xi)``, so both Jacobians live
+in the object frame: a point p moves by ``v + w x p`` and its residual's Jacobian is
+``[a, p x a]`` with a the residual's direction in O. Frames and units: docs/conventions.md.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from percept.geometry.camera import Intrinsics
+from percept.geometry.se3 import inv_pose, se3_exp
+from percept.perception.tracker_model import ViewModel
+from percept.perception.tracker_region import (ColourHistograms, edge_distribution, gather_pixels, line_samples,
+                                               pixel_offsets)
+
+
+@dataclass
+class TrackerConfig:
+    """Tracker parameters (SI units, pixels where stated).
+
+    corr_iterations: correspondence searches per frame; opt_iterations: Gauss-Newton steps
+      per search (correspondences held fixed).
+    use_depth / use_region: switch the two modalities (at least one).
+    depth_sigma_m: standard deviation of a point-to-plane residual (m); Huber threshold
+      ``huber_k`` sigmas.
+    depth_gate_m: per search, drop depth correspondences farther than this (m) from the
+      predicted point (the last value repeats).
+    depth_window_px: half-size of the pixel window searched around a projected point.
+    region_steps_px: per search, spacing of the samples on a correspondence line (pixels;
+      coarse first, so the basin is wide; the last value repeats). region_samples: samples
+      per line. region_sigma_px: per search, floor on a line's edge standard deviation
+      (pixels); large early on, so the region term steers but does not dominate while the
+      colour model is still rough (ICG's schedule of standard deviations).
+    region_weight: multiplies the region term against the depth term.
+    occlusion_margin_m: a contour point whose pixel is seen this much closer than predicted
+      is hidden behind something (the gripper): its line is skipped.
+    hist_bins: colour histogram levels per channel; hist_rate_fg / hist_rate_bg: how fast
+      the histograms follow new frames (1 = replace).
+    reg_translation / reg_rotation: Tikhonov damping on the step (1/m^2, 1/rad^2, in the
+      same normalised units as the residuals); keeps steps small when a term is weak.
+    lost_score: below this score (in [0, 1], see :meth:`Tracker.score`) the track is lost.
+    min_correspondences: fewer valid residuals than this over all cameras: lost.
+    """
+
+    corr_iterations: int = 5
+    opt_iterations: int = 2
+    use_depth: bool = True
+    use_region: bool = True
+    depth_sigma_m: float = 0.002
+    huber_k: float = 1.5
+    depth_gate_m: tuple[float, ...] = (0.02, 0.01, 0.006, 0.004, 0.003)
+    depth_window_px: int = 2
+    region_steps_px: tuple[float, ...] = (3.0, 2.0, 1.0, 1.0, 1.0)
+    region_samples: int = 12
+    region_sigma_px: tuple[float, ...] = (4.0, 3.0, 2.0, 1.5, 1.5)
+    region_weight: float = 1.0
+    occlusion_margin_m: float = 0.008
+    hist_bins: int = 16
+    hist_rate_fg: float = 0.2
+    hist_rate_bg: float = 0.2
+    reg_translation: float = 1e3
+    reg_rotation: float = 10.0
+    lost_score: float = 0.3
+    min_correspondences: int = 20
+
+    def __post_init__(self) -> None:
+        if not (self.use_depth or self.use_region):
+            raise ValueError("TrackerConfig: use_depth and use_region cannot both be off")
+        if self.corr_iterations < 1 or self.opt_iterations < 1:
+            raise ValueError("TrackerConfig: corr_iterations and opt_iterations must be >= 1")
+        for key in ("depth_gate_m", "region_steps_px", "region_sigma_px"):
+            v = getattr(self, key)
+            if not v or min(v) <= 0:
+                raise ValueError(f"TrackerConfig.{key} needs at least one value, all > 0, got {v!r}")
+        if self.region_samples < 4:
+            raise ValueError(f"TrackerConfig.region_samples must be >= 4, got {self.region_samples}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrackerConfig":
+        """Build from a mapping; an unknown key is an error naming it."""
+        names = {f.name for f in fields(cls)}
+        for k in d:
+            if k not in names:
+                raise KeyError(f"unknown TrackerConfig key {k!r}; valid keys: {', '.join(sorted(names))}")
+        d = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(**d)
+
+
+@dataclass
+class TrackerCamera:
+    """One camera the tracker fuses: name (the key of its images), intrinsics, believed T_BC."""
+
+    name: str
+    K: Intrinsics
+    T_BC: np.ndarray
+
+
+@dataclass
+class TrackResult:
+    """Outcome of one update. T_BO: (4, 4) estimate (the previous one when lost).
+    status: "ok" or "lost". score: in [0, 1] (1 = every model point explained).
+    n_depth / n_region: depth and region residuals used in the last Gauss-Newton step."""
+
+    T_BO: np.ndarray
+    status: str
+    score: float
+    n_depth: int = 0
+    n_region: int = 0
+
+
+@dataclass
+class _Frame:
+    cam: TrackerCamera
+    rgb: np.ndarray | None
+    depth: np.ndarray | None
+    hist: ColourHistograms
+
+
+@dataclass
+class _Corr:
+    """Correspondences of one camera, held fixed over the Gauss-Newton steps of a search."""
+
+    p_d: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # model points (O)
+    n_d: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # their normals (O)
+    q_d: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # measured points (C)
+    p_r: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # contour points (O)
+    c_r: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # line centres (px)
+    n_r: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # line normals
+    mu_r: np.ndarray = field(default_factory=lambda: np.zeros(0))  # edge offset (px)
+    var_r: np.ndarray = field(default_factory=lambda: np.zeros(0))  # its variance (px^2)
+    near_r: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    n_in_view: int = 0  # model surface points projected into the image
+    it: int = 0  # the search (index into the per-search schedules)
+
+
+def _project_jac(P: np.ndarray, K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """uv (N, 2) of camera points P (N, 3) and the projection Jacobian (N, 2, 3)."""
+    X, Y, Z = P[:, 0], P[:, 1], np.maximum(P[:, 2], 1e-6)
+    uv = np.stack([K.fx * X / Z + K.cx, K.fy * Y / Z + K.cy], axis=1)
+    J = np.zeros((len(P), 2, 3))
+    J[:, 0, 0] = K.fx / Z
+    J[:, 0, 2] = -K.fx * X / Z**2
+    J[:, 1, 1] = K.fy / Z
+    J[:, 1, 2] = -K.fy * Y / Z**2
+    return uv, J
+
+
+def _depth_points(depth: np.ndarray, K: Intrinsics, col: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """Back-projected points (..., 3) in C of pixels (row, col) (pixel centres); NaN where
+    there is no return or the pixel is outside the image."""
+    inside = (col >= 0) & (col < K.width) & (row >= 0) & (row < K.height)
+    z = depth[np.where(inside, row, 0), np.where(inside, col, 0)].astype(float)
+    z = np.where(inside & (z > 0), z, np.nan)
+    return np.stack([(col + 0.5 - K.cx) * z / K.fx, (row + 0.5 - K.cy) * z / K.fy, z], axis=-1)
+
+
+class Tracker:
+    """Frame-to-frame tracker of one rigid part seen by one or more calibrated cameras.
+
+    >>> # tracker = Tracker(build_view_model(*concat_meshes(part.obj.visuals)), cams)
+    >>> # tracker.set_pose(T_BO_guess); result = tracker.update(obs.images)
+    """
+
+    def __init__(self, model: ViewModel, cameras: list[TrackerCamera], cfg: TrackerConfig | None = None):
+        if not cameras:
+            raise ValueError("Tracker needs at least one camera")
+        self.model, self.cameras, self.cfg = model, list(cameras), cfg or TrackerConfig()
+        self.T_BO: np.ndarray | None = None
+        self.hists = {c.name: ColourHistograms(self.cfg.hist_bins) for c in self.cameras}
+        self.status = "uninitialised"
+
+    def set_pose(self, T_BO: np.ndarray, reset_histograms: bool = True) -> None:
+        """Start (or restart) tracking from ``T_BO``; histograms are relearnt at the next frame."""
+        self.T_BO = np.array(T_BO, float)
+        if reset_histograms:
+            self.hists = {c.name: ColourHistograms(self.cfg.hist_bins) for c in self.cameras}
+        self.status = "ok"
+
+    # --- per-frame --------------------------------------------------------------------
+    def _frames(self, images) -> list[_Frame]:
+        out = []
+        for cam in self.cameras:
+            im = images.get(cam.name)
+            if im is None:
+                continue
+            rgb, depth = getattr(im, "rgb", None), getattr(im, "depth", None)
+            if depth is None and rgb is None:
+                continue
+            out.append(_Frame(cam, rgb, depth, self.hists[cam.name]))
+        if not out:
+            raise ValueError(f"no images for the tracker's cameras {[c.name for c in self.cameras]}")
+        return out
+
+    def update(self, images) -> TrackResult:
+        """Refine the pose on one set of images (``{camera name: obj with .rgb (H, W, 3)
+        uint8 and/or .depth (H, W) m}``, e.g. ``Observation.images``)."""
+        if self.T_BO is None:
+            raise RuntimeError("Tracker.update before set_pose")
+        frames = self._frames(images)
+        T_prev = self.T_BO.copy()
+        T, n_d, n_r = self.refine(frames, T_prev)
+        score = self.score(frames, T)
+        n_ok = n_d + n_r
+        if score < self.cfg.lost_score or n_ok < self.cfg.min_correspondences:
+            self.status = "lost"
+            return TrackResult(T_prev, "lost", score, n_d, n_r)
+        self.T_BO, self.status = T, "ok"
+        self._update_histograms(frames, T)
+        return TrackResult(T.copy(), "ok", score, n_d, n_r)
+
+    def refine(self, frames: list[_Frame], T_BO: np.ndarray, corr_iterations: int | None = None) -> tuple[np.ndarray, int, int]:
+        """Gauss-Newton refinement from ``T_BO``: (pose, depth residuals, region residuals).
+        Histograms still empty are first learnt at ``T_BO``."""
+        cfg = self.cfg
+        T = T_BO.copy()
+        fresh = [f for f in frames if f.rgb is not None and cfg.use_region and not f.hist.ready]
+        if fresh and cfg.use_depth and any(f.depth is not None for f in frames):
+            # No colour model yet: align on depth alone first, so the histograms are learnt
+            # at a better pose than the prediction.
+            T, _, _ = self._iterate(frames, T, corr_iterations, region=False)
+        for f in fresh:
+            self._learn_histograms(f, T, 1.0, 1.0)
+        return self._iterate(frames, T, corr_iterations, region=cfg.use_region)
+
+    def _iterate(self, frames: list[_Frame], T: np.ndarray, corr_iterations: int | None,
+                 region: bool) -> tuple[np.ndarray, int, int]:
+        cfg = self.cfg
+        n_d = n_r = 0
+        for it in range(cfg.corr_iterations if corr_iterations is None else corr_iterations):
+            corrs = [self._correspond(f, T, it, region) for f in frames]
+            for _ in range(cfg.opt_iterations):
+                H = np.diag([cfg.reg_translation] * 3 + [cfg.reg_rotation] * 3).astype(float)
+                g = np.zeros(6)
+                n_d = n_r = 0
+                for f, c in zip(frames, corrs):
+                    n_d += self._accumulate_depth(f, c, T, H, g)
+                    n_r += self._accumulate_region(f, c, T, H, g)
+                if n_d + n_r == 0:
+                    return T, 0, 0
+                xi = np.linalg.solve(H, -g)
+                T = T @ se3_exp(xi)
+        return T, n_d, n_r
+
+    # --- correspondences ----------------------------------------------------------------
+    def _view(self, cam: TrackerCamera, T_BO: np.ndarray) -> int:
+        T_OC = inv_pose(T_BO) @ cam.T_BC
+        return self.model.closest_view(T_OC[:3, 3] - self.model.center)
+
+    def _correspond(self, f: _Frame, T_BO: np.ndarray, it: int, region: bool = True) -> _Corr:
+        cfg, m, K = self.cfg, self.model, f.cam.K
+        T_CO = inv_pose(f.cam.T_BC) @ T_BO
+        R, t = T_CO[:3, :3], T_CO[:3, 3]
+        k = self._view(f.cam, T_BO)
+        c = _Corr()
+        if cfg.use_depth and f.depth is not None:
+            p, n = m.surface[k][m.surface_valid[k]], m.surface_normals[k][m.surface_valid[k]]
+            P = p @ R.T + t
+            front = (np.einsum("ij,ij->i", n @ R.T, P) < 0) & (P[:, 2] > 1e-3)
+            p, n, P = p[front], n[front], P[front]
+            uv, _ = _project_jac(P, K)
+            inview = (uv[:, 0] >= 0) & (uv[:, 0] < K.width) & (uv[:, 1] >= 0) & (uv[:, 1] < K.height)
+            p, n, P, uv = p[inview], n[inview], P[inview], uv[inview]
+            c.n_in_view = len(p)
+            w = cfg.depth_window_px
+            off = np.arange(-w, w + 1)
+            col = np.floor(uv[:, 0]).astype(np.int64)[:, None, None] + off[None, None, :]
+            row = np.floor(uv[:, 1]).astype(np.int64)[:, None, None] + off[None, :, None]
+            col, row = np.broadcast_arrays(col, row)
+            Q = _depth_points(f.depth, K, col.reshape(len(p), -1), row.reshape(len(p), -1))
+            dist = np.linalg.norm(Q - P[:, None, :], axis=2)
+            dist = np.where(np.isfinite(dist), dist, np.inf)
+            j = np.argmin(dist, axis=1) if len(p) else np.zeros(0, np.int64)
+            best = dist[np.arange(len(p)), j]
+            gate = cfg.depth_gate_m[min(it, len(cfg.depth_gate_m) - 1)]
+            ok = best < gate
+            c.p_d, c.n_d, c.q_d = p[ok], n[ok], Q[np.arange(len(p)), j][ok]
+        if region and cfg.use_region and f.rgb is not None and f.hist.ready:
+            c.it = it
+            step = cfg.region_steps_px[min(it, len(cfg.region_steps_px) - 1)]
+            self._lines(f, T_CO, k, step, c)
+        return c
+
+    def _lines(self, f: _Frame, T_CO: np.ndarray, k: int, step: float, c: _Corr) -> None:
+        """Correspondence lines of the view ``k`` at ``T_CO``, ``step`` px between samples."""
+        cfg, m, K = self.cfg, self.model, f.cam.K
+        R, t = T_CO[:3, :3], T_CO[:3, 3]
+        p = m.contour[k][m.contour_valid[k]]
+        P = p @ R.T + t
+        uv, J = _project_jac(P, K)
+        nC = m.contour_normals[k][m.contour_valid[k]] @ R.T
+        n2 = np.einsum("nij,nj->ni", J, nC)
+        ln = np.linalg.norm(n2, axis=1)
+        ok = (ln > 1e-9) & (P[:, 2] > 1e-3)
+        n2 = n2 / np.maximum(ln, 1e-12)[:, None]
+        s, pos = line_samples(uv, n2, cfg.region_samples, step)
+        rgb, inside = gather_pixels(f.rgb, pos)
+        ok &= inside.all(axis=1)
+        if f.depth is not None:
+            zc, zin = gather_pixels(f.depth, uv)
+            ok &= ~(zin & (zc > 0) & (zc < P[:, 2] - cfg.occlusion_margin_m))
+        if not ok.any():
+            return
+        pf = f.hist.foreground_probability(f.hist.index(rgb[ok]))
+        mu, var, near = edge_distribution(pf, pixel_offsets(uv[ok], n2[ok], pos[ok]), step)
+        c.p_r, c.c_r, c.n_r, c.mu_r, c.var_r, c.near_r = p[ok], uv[ok], n2[ok], mu, var, near
+
+    # --- Gauss-Newton terms -----------------------------------------------------------
+    def _accumulate_depth(self, f: _Frame, c: _Corr, T_BO: np.ndarray, H: np.ndarray, g: np.ndarray) -> int:
+        if len(c.p_d) == 0:
+            return 0
+        cfg = self.cfg
+        T_OC = inv_pose(T_BO) @ f.cam.T_BC
+        q = c.q_d @ T_OC[:3, :3].T + T_OC[:3, 3]
+        r = np.einsum("ij,ij->i", c.n_d, c.p_d - q) / cfg.depth_sigma_m
+        J = np.concatenate([c.n_d, np.cross(c.p_d, c.n_d)], axis=1) / cfg.depth_sigma_m
+        a = np.abs(r)
+        w = np.where(a <= cfg.huber_k, 1.0, cfg.huber_k / np.maximum(a, 1e-12))
+        H += (J * w[:, None]).T @ J
+        g += J.T @ (w * r)
+        return len(r)
+
+    def _accumulate_region(self, f: _Frame, c: _Corr, T_BO: np.ndarray, H: np.ndarray, g: np.ndarray) -> int:
+        if len(c.p_r) == 0:
+            return 0
+        cfg = self.cfg
+        T_CO = inv_pose(f.cam.T_BC) @ T_BO
+        R = T_CO[:3, :3]
+        P = c.p_r @ R.T + T_CO[:3, 3]
+        uv, Jp = _project_jac(P, f.cam.K)
+        floor = cfg.region_sigma_px[min(c.it, len(cfg.region_sigma_px) - 1)]
+        sig = np.sqrt(np.maximum(c.var_r, floor**2))
+        r = (np.einsum("ij,ij->i", c.n_r, uv - c.c_r) - c.mu_r) / sig
+        b = np.einsum("ni,nij->nj", c.n_r, Jp) @ R  # d(line coordinate)/d(point in O)
+        J = np.concatenate([b, np.cross(c.p_r, b)], axis=1) / sig[:, None]
+        a = np.abs(r)
+        w = cfg.region_weight * np.where(a <= cfg.huber_k, 1.0, cfg.huber_k / np.maximum(a, 1e-12))
+        H += (J * w[:, None]).T @ J
+        g += J.T @ (w * r)
+        return len(r)
+
+    # --- score and histograms ---------------------------------------------------------------
+    def score(self, frames: list[_Frame], T_BO: np.ndarray) -> float:
+        """How well ``T_BO`` explains the images, in [0, 1]: the saturated form of the same
+        residuals. Depth: mean over the model points projected into the images of
+        ``exp(-r^2 / 2 sigma^2)`` (0 without a correspondence within the finest gate).
+        Region: mean over the lines of the probability that the edge lies within one
+        pixel of the projected contour. The mean of the modalities that have data."""
+        last = len(self.cfg.depth_gate_m) + len(self.cfg.region_steps_px)
+        parts_d, n_d, parts_r, n_r = 0.0, 0, 0.0, 0
+        for f in frames:
+            c = self._correspond(f, T_BO, last)
+            if f.depth is not None and self.cfg.use_depth:
+                T_OC = inv_pose(T_BO) @ f.cam.T_BC
+                q = c.q_d @ T_OC[:3, :3].T + T_OC[:3, 3]
+                r = np.einsum("ij,ij->i", c.n_d, c.p_d - q) / self.cfg.depth_sigma_m
+                parts_d += float(np.exp(-0.5 * r * r).sum())
+                n_d += c.n_in_view
+            if len(c.near_r):
+                parts_r += float(c.near_r.sum())
+                n_r += len(c.near_r)
+        terms = [parts_d / n_d if n_d else None, parts_r / n_r if n_r else None]
+        terms = [x for x in terms if x is not None]
+        return float(np.mean(terms)) if terms else 0.0
+
+    def _learn_histograms(self, f: _Frame, T_BO: np.ndarray, rate_fg: float, rate_bg: float) -> None:
+        T_CO = inv_pose(f.cam.T_BC) @ T_BO
+        k = self._view(f.cam, T_BO)
+        m, K = self.model, f.cam.K
+        p = m.contour[k][m.contour_valid[k]]
+        P = p @ T_CO[:3, :3].T + T_CO[:3, 3]
+        uv, J = _project_jac(P, K)
+        n2 = np.einsum("nij,nj->ni", J, m.contour_normals[k][m.contour_valid[k]] @ T_CO[:3, :3].T)
+        n2 /= np.maximum(np.linalg.norm(n2, axis=1), 1e-12)[:, None]
+        s, pos = line_samples(uv, n2, self.cfg.region_samples, 1.0)
+        rgb, inside = gather_pixels(f.rgb, pos)
+        ok = inside.all(axis=1) & (P[:, 2] > 1e-3)
+        if f.depth is not None:
+            zc, zin = gather_pixels(f.depth, uv)
+            ok &= ~(zin & (zc > 0) & (zc < P[:, 2] - self.cfg.occlusion_margin_m))
+        if not ok.any():
+            return
+        idx = f.hist.index(rgb[ok])
+        # Skip the two samples next to the contour: they straddle the edge.
+        f.hist.update(idx[:, s < -1.0], idx[:, s > 1.0], rate_fg, rate_bg)
+
+    def _update_histograms(self, frames: list[_Frame], T_BO: np.ndarray) -> None:
+        if not self.cfg.use_region:
+            return
+        for f in frames:
+            if f.rgb is not None:
+                self._learn_histograms(f, T_BO, self.cfg.hist_rate_fg, self.cfg.hist_rate_bg)
