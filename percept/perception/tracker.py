@@ -66,6 +66,7 @@ class TrackerConfig:
     use_region: bool = True
     depth_sigma_m: float = 0.002
     huber_k: float = 1.5
+    robust: str = "huber"
     depth_gate_m: tuple[float, ...] = (0.02, 0.01, 0.006, 0.004, 0.003)
     depth_window_px: int = 2
     region_steps_px: tuple[float, ...] = (3.0, 2.0, 1.0, 1.0, 1.0)
@@ -90,6 +91,8 @@ class TrackerConfig:
             v = getattr(self, key)
             if not v or min(v) <= 0:
                 raise ValueError(f"TrackerConfig.{key} needs at least one value, all > 0, got {v!r}")
+        if self.robust not in ("huber", "tukey"):
+            raise ValueError(f"TrackerConfig.robust must be 'huber' or 'tukey', got {self.robust!r}")
         if self.region_samples < 4:
             raise ValueError(f"TrackerConfig.region_samples must be >= 4, got {self.region_samples}")
 
@@ -151,6 +154,15 @@ class _Corr:
     it: int = 0  # the search (index into the per-search schedules)
 
 
+def _robust_weights(r: np.ndarray, k: float, kind: str) -> np.ndarray:
+    """IRLS weights of normalised residuals r: Huber (1 inside k, k/|r| outside) or
+    Tukey's biweight ((1 - (r/k)^2)^2 inside k, 0 outside: gross outliers drop out)."""
+    a = np.abs(r)
+    if kind == "tukey":
+        return np.where(a < k, (1.0 - (a / k) ** 2) ** 2, 0.0)
+    return np.where(a <= k, 1.0, k / np.maximum(a, 1e-12))
+
+
 def _project_jac(P: np.ndarray, K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
     """uv (N, 2) of camera points P (N, 3) and the projection Jacobian (N, 2, 3)."""
     X, Y, Z = P[:, 0], P[:, 1], np.maximum(P[:, 2], 1e-6)
@@ -187,15 +199,20 @@ class Tracker:
         self.hists = {c.name: ColourHistograms(self.cfg.hist_bins) for c in self.cameras}
         self.status = "uninitialised"
 
-    def set_pose(self, T_BO: np.ndarray, reset_histograms: bool = True) -> None:
-        """Start (or restart) tracking from ``T_BO``; histograms are relearnt at the next frame."""
+    def set_pose(self, T_BO: np.ndarray, frames: list[_Frame] | None = None) -> None:
+        """Start (or restart) tracking from ``T_BO``. The colour histograms are relearnt at
+        the next frame, or taken from ``frames`` (those a hypothesis was scored with)."""
         self.T_BO = np.array(T_BO, float)
-        if reset_histograms:
-            self.hists = {c.name: ColourHistograms(self.cfg.hist_bins) for c in self.cameras}
+        self.hists = {c.name: ColourHistograms(self.cfg.hist_bins) for c in self.cameras}
+        for f in frames or []:
+            self.hists[f.cam.name] = f.hist
         self.status = "ok"
 
     # --- per-frame --------------------------------------------------------------------
-    def _frames(self, images) -> list[_Frame]:
+    def frames(self, images, fresh_histograms: bool = False) -> list[_Frame]:
+        """The per-camera inputs of one update from ``images`` (cameras without images are
+        skipped); ``fresh_histograms``: give each its own empty colour model (for scoring
+        pose hypotheses independently)."""
         out = []
         for cam in self.cameras:
             im = images.get(cam.name)
@@ -204,7 +221,8 @@ class Tracker:
             rgb, depth = getattr(im, "rgb", None), getattr(im, "depth", None)
             if depth is None and rgb is None:
                 continue
-            out.append(_Frame(cam, rgb, depth, self.hists[cam.name]))
+            hist = ColourHistograms(self.cfg.hist_bins) if fresh_histograms else self.hists[cam.name]
+            out.append(_Frame(cam, rgb, depth, hist))
         if not out:
             raise ValueError(f"no images for the tracker's cameras {[c.name for c in self.cameras]}")
         return out
@@ -214,7 +232,7 @@ class Tracker:
         uint8 and/or .depth (H, W) m}``, e.g. ``Observation.images``)."""
         if self.T_BO is None:
             raise RuntimeError("Tracker.update before set_pose")
-        frames = self._frames(images)
+        frames = self.frames(images)
         T_prev = self.T_BO.copy()
         T, n_d, n_r = self.refine(frames, T_prev)
         score = self.score(frames, T)
@@ -279,6 +297,8 @@ class Tracker:
             inview = (uv[:, 0] >= 0) & (uv[:, 0] < K.width) & (uv[:, 1] >= 0) & (uv[:, 1] < K.height)
             p, n, P, uv = p[inview], n[inview], P[inview], uv[inview]
             c.n_in_view = len(p)
+            if len(p) == 0:
+                return c
             w = cfg.depth_window_px
             off = np.arange(-w, w + 1)
             col = np.floor(uv[:, 0]).astype(np.int64)[:, None, None] + off[None, None, :]
@@ -290,7 +310,11 @@ class Tracker:
             j = np.argmin(dist, axis=1) if len(p) else np.zeros(0, np.int64)
             best = dist[np.arange(len(p)), j]
             gate = cfg.depth_gate_m[min(it, len(cfg.depth_gate_m) - 1)]
-            ok = best < gate
+            # Occluded: the measured depth at the point's own pixel is well in front of it
+            # (the gripper's pads), even if some nearby pixel happens to match.
+            zc = Q[:, (2 * w + 1) * w + w, 2]
+            hidden = np.isfinite(zc) & (zc < P[:, 2] - cfg.occlusion_margin_m)
+            ok = (best < gate) & ~hidden
             c.p_d, c.n_d, c.q_d = p[ok], n[ok], Q[np.arange(len(p)), j][ok]
         if region and cfg.use_region and f.rgb is not None and f.hist.ready:
             c.it = it
@@ -304,6 +328,8 @@ class Tracker:
         R, t = T_CO[:3, :3], T_CO[:3, 3]
         p = m.contour[k][m.contour_valid[k]]
         P = p @ R.T + t
+        if len(p) == 0:
+            return
         uv, J = _project_jac(P, K)
         nC = m.contour_normals[k][m.contour_valid[k]] @ R.T
         n2 = np.einsum("nij,nj->ni", J, nC)
@@ -313,14 +339,23 @@ class Tracker:
         s, pos = line_samples(uv, n2, cfg.region_samples, step)
         rgb, inside = gather_pixels(f.rgb, pos)
         ok &= inside.all(axis=1)
-        if f.depth is not None:
-            zc, zin = gather_pixels(f.depth, uv)
-            ok &= ~(zin & (zc > 0) & (zc < P[:, 2] - cfg.occlusion_margin_m))
+        hidden = self._hidden(f, pos, P[:, 2])
+        # Lines mostly behind an occluder (or hidden at the contour itself) say nothing.
+        ok &= (hidden.mean(axis=1) < 0.5) & ~hidden[:, cfg.region_samples // 2]
         if not ok.any():
             return
         pf = f.hist.foreground_probability(f.hist.index(rgb[ok]))
+        pf[hidden[ok]] = 0.5  # an occluded pixel is neither object nor background
         mu, var, near = edge_distribution(pf, pixel_offsets(uv[ok], n2[ok], pos[ok]), step)
         c.p_r, c.c_r, c.n_r, c.mu_r, c.var_r, c.near_r = p[ok], uv[ok], n2[ok], mu, var, near
+
+    def _hidden(self, f: _Frame, pos: np.ndarray, z_model: np.ndarray) -> np.ndarray:
+        """(L, n) samples at ``pos`` whose measured depth is well in front of the model's
+        depth ``z_model`` (L,) at the line: something (the gripper) hides the part there."""
+        if f.depth is None:
+            return np.zeros(pos.shape[:2], bool)
+        z, zin = gather_pixels(f.depth, pos)
+        return zin & (z > 0) & (z < z_model[:, None] - self.cfg.occlusion_margin_m)
 
     # --- Gauss-Newton terms -----------------------------------------------------------
     def _accumulate_depth(self, f: _Frame, c: _Corr, T_BO: np.ndarray, H: np.ndarray, g: np.ndarray) -> int:
@@ -331,8 +366,7 @@ class Tracker:
         q = c.q_d @ T_OC[:3, :3].T + T_OC[:3, 3]
         r = np.einsum("ij,ij->i", c.n_d, c.p_d - q) / cfg.depth_sigma_m
         J = np.concatenate([c.n_d, np.cross(c.p_d, c.n_d)], axis=1) / cfg.depth_sigma_m
-        a = np.abs(r)
-        w = np.where(a <= cfg.huber_k, 1.0, cfg.huber_k / np.maximum(a, 1e-12))
+        w = _robust_weights(r, cfg.huber_k, cfg.robust)
         H += (J * w[:, None]).T @ J
         g += J.T @ (w * r)
         return len(r)
@@ -392,14 +426,12 @@ class Tracker:
         s, pos = line_samples(uv, n2, self.cfg.region_samples, 1.0)
         rgb, inside = gather_pixels(f.rgb, pos)
         ok = inside.all(axis=1) & (P[:, 2] > 1e-3)
-        if f.depth is not None:
-            zc, zin = gather_pixels(f.depth, uv)
-            ok &= ~(zin & (zc > 0) & (zc < P[:, 2] - self.cfg.occlusion_margin_m))
         if not ok.any():
             return
         idx = f.hist.index(rgb[ok])
-        # Skip the two samples next to the contour: they straddle the edge.
-        f.hist.update(idx[:, s < -1.0], idx[:, s > 1.0], rate_fg, rate_bg)
+        seen = ~self._hidden(f, pos[ok], P[ok, 2])
+        # Skip the two samples next to the contour (they straddle the edge) and occluded ones.
+        f.hist.update(idx[seen & (s < -1.0)], idx[seen & (s > 1.0)], rate_fg, rate_bg)
 
     def _update_histograms(self, frames: list[_Frame], T_BO: np.ndarray) -> None:
         if not self.cfg.use_region:
