@@ -37,6 +37,10 @@ class TableInitConfig:
     min_height_m / max_height_m: a pixel belongs to a blob when this high above the plane.
     min_blob_pixels: smaller blobs are noise. max_candidates: positions tried (largest
       blobs first). corr_iterations: the tracker's correspondence searches per hypothesis.
+    max_tilt_deg / max_plane_gap_m: a refined hypothesis must still lie on the table: its
+      orientation within this angle of the hypothesis's and its lowest vertex within this
+      distance of the plane (otherwise it fitted something else, e.g. the receptacle).
+    min_score: the best hypothesis must score at least this (and the tracker's lost_score).
     seed: randomness of the plane fit.
     """
 
@@ -50,6 +54,9 @@ class TableInitConfig:
     min_blob_pixels: int = 30
     max_candidates: int = 3
     corr_iterations: int = 8
+    max_tilt_deg: float = 15.0
+    max_plane_gap_m: float = 0.005
+    min_score: float = 0.5
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -134,6 +141,14 @@ def standing_pose(vertices: np.ndarray, center_O: np.ndarray, R_BO: np.ndarray, 
     return make_pose(R_BO, t - lowest * n)
 
 
+def _on_table(T: np.ndarray, T0: np.ndarray, vertices: np.ndarray, n: np.ndarray, d: float,
+              cfg: TableInitConfig) -> bool:
+    """Whether the refined pose ``T`` still rests on the plane like its hypothesis ``T0``."""
+    cos_tilt = np.clip((np.trace(T0[:3, :3].T @ T[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
+    lowest = float(np.min(vertices @ T[:3, :3].T @ n + T[:3, 3] @ n + d))
+    return np.degrees(np.arccos(cos_tilt)) <= cfg.max_tilt_deg and abs(lowest) <= cfg.max_plane_gap_m
+
+
 def initialise_on_table(tracker: Tracker, images, cfg: TableInitConfig | None = None) -> InitResult:
     """Find the part on the table in ``images`` (``{camera: obj with .rgb, .depth}``) and
     start ``tracker`` there when found (see the module docstring)."""
@@ -158,11 +173,11 @@ def initialise_on_table(tracker: Tracker, images, cfg: TableInitConfig | None = 
                 T0 = standing_pose(m.vertices, m.center, R_plane @ rot_z(yaw) @ np.asarray(R_rest, float), c, n, d)
                 hyp = tracker.frames(images, fresh_histograms=True)
                 T, _, _ = tracker.refine(hyp, T0, cfg.corr_iterations)
-                s = tracker.score(hyp, T)
+                s = tracker.score(hyp, T) if _on_table(T, T0, m.vertices, n, d, cfg) else 0.0
                 tried.append((T, s))
                 if best is None or s > best[1]:
                     best = (T, s, hyp)
-    if best is None or best[1] < tracker.cfg.lost_score:
+    if best is None or best[1] < max(cfg.min_score, tracker.cfg.lost_score):
         return InitResult(None, 0.0 if best is None else best[1], "not_found", (n, d), tried)
     tracker.set_pose(best[0], best[2])
     return InitResult(best[0], best[1], "ok", (n, d), tried)
