@@ -25,7 +25,7 @@ from scipy import ndimage
 class ViewModelConfig:
     """Parameters of :func:`build_view_model`.
 
-    n_views: viewing directions (Fibonacci sphere; 500 gives ~9 deg between neighbours; the
+    n_views: viewing directions (Fibonacci sphere; 1000 gives ~6 deg between neighbours; the
       silhouette of the nearest view stands in for the true one, so fewer views bias the
       region term).
     n_surface: surface points kept per view. n_contour: contour points kept per view.
@@ -35,7 +35,7 @@ class ViewModelConfig:
     seed: the surface sampling and the per-view subsampling are drawn from this seed.
     """
 
-    n_views: int = 500
+    n_views: int = 1000
     n_surface: int = 200
     n_contour: int = 200
     grid: int = 64
