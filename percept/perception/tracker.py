@@ -12,8 +12,8 @@ intrinsics and believed pose ``T_BC``. Each :meth:`Tracker.update` refines the o
 * **region**: correspondence lines through the projected contour points along the
   silhouette's normal; colour histograms give the edge position along each line
   (:mod:`percept.perception.tracker_region`) and the residual is the projected contour
-  point's distance from it along the line (pixels). Lines whose centre is seen closer than
-  the model predicts (an occluder) are skipped.
+  point's distance from it along the line (pixels). Pixels seen well in front of the model
+  (an occluder) are ignored.
 
 The pose is perturbed on the right, ``T_BO <- T_BO @ se3_exp(xi)``, so both Jacobians live
 in the object frame: a point p moves by ``v + w x p`` and its residual's Jacobian is
@@ -28,6 +28,7 @@ import numpy as np
 from percept.geometry.camera import Intrinsics
 from percept.geometry.se3 import inv_pose, se3_exp
 from percept.perception.tracker_model import ViewModel
+from percept.perception.tracker_geometry import depth_points_at, project_with_jacobian, robust_weights
 from percept.perception.tracker_region import (ColourHistograms, edge_distribution, gather_pixels, line_samples,
                                                pixel_offsets)
 
@@ -39,8 +40,10 @@ class TrackerConfig:
     corr_iterations: correspondence searches per frame; opt_iterations: Gauss-Newton steps
       per search (correspondences held fixed).
     use_depth / use_region: switch the two modalities (at least one).
-    depth_sigma_m: standard deviation of a point-to-plane residual (m); Huber threshold
-      ``huber_k`` sigmas.
+    depth_sigma_m: standard deviation of a point-to-plane residual (m). huber_k: robust
+      threshold in sigmas of both terms; robust: "huber" or "tukey" for the depth term
+      (the region term is always Huber: its residuals are already scaled by each line's
+      own uncertainty).
     depth_gate_m: per search, drop depth correspondences farther than this (m) from the
       predicted point (the last value repeats).
     depth_window_px: half-size of the pixel window searched around a projected point.
@@ -50,8 +53,10 @@ class TrackerConfig:
       (pixels); large early on, so the region term steers but does not dominate while the
       colour model is still rough (ICG's schedule of standard deviations).
     region_weight: multiplies the region term against the depth term.
-    occlusion_margin_m: a contour point whose pixel is seen this much closer than predicted
-      is hidden behind something (the gripper): its line is skipped.
+    occlusion_margin_m: a pixel seen this much closer than the model predicts there is
+      hidden behind something (the gripper): a depth correspondence there is dropped, a
+      line sample there counts as neither object nor background (and is not learnt into
+      the histograms), and a line hidden at its centre or over half its length is skipped.
     hist_bins: colour histogram levels per channel; hist_rate_fg / hist_rate_bg: how fast
       the histograms follow new frames (1 = replace).
     reg_translation / reg_rotation: Tikhonov damping on the step (1/m^2, 1/rad^2, in the
@@ -152,36 +157,6 @@ class _Corr:
     near_r: np.ndarray = field(default_factory=lambda: np.zeros(0))
     n_in_view: int = 0  # model surface points projected into the image
     it: int = 0  # the search (index into the per-search schedules)
-
-
-def _robust_weights(r: np.ndarray, k: float, kind: str) -> np.ndarray:
-    """IRLS weights of normalised residuals r: Huber (1 inside k, k/|r| outside) or
-    Tukey's biweight ((1 - (r/k)^2)^2 inside k, 0 outside: gross outliers drop out)."""
-    a = np.abs(r)
-    if kind == "tukey":
-        return np.where(a < k, (1.0 - (a / k) ** 2) ** 2, 0.0)
-    return np.where(a <= k, 1.0, k / np.maximum(a, 1e-12))
-
-
-def _project_jac(P: np.ndarray, K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
-    """uv (N, 2) of camera points P (N, 3) and the projection Jacobian (N, 2, 3)."""
-    X, Y, Z = P[:, 0], P[:, 1], np.maximum(P[:, 2], 1e-6)
-    uv = np.stack([K.fx * X / Z + K.cx, K.fy * Y / Z + K.cy], axis=1)
-    J = np.zeros((len(P), 2, 3))
-    J[:, 0, 0] = K.fx / Z
-    J[:, 0, 2] = -K.fx * X / Z**2
-    J[:, 1, 1] = K.fy / Z
-    J[:, 1, 2] = -K.fy * Y / Z**2
-    return uv, J
-
-
-def _depth_points(depth: np.ndarray, K: Intrinsics, col: np.ndarray, row: np.ndarray) -> np.ndarray:
-    """Back-projected points (..., 3) in C of pixels (row, col) (pixel centres); NaN where
-    there is no return or the pixel is outside the image."""
-    inside = (col >= 0) & (col < K.width) & (row >= 0) & (row < K.height)
-    z = depth[np.where(inside, row, 0), np.where(inside, col, 0)].astype(float)
-    z = np.where(inside & (z > 0), z, np.nan)
-    return np.stack([(col + 0.5 - K.cx) * z / K.fx, (row + 0.5 - K.cy) * z / K.fy, z], axis=-1)
 
 
 class Tracker:
@@ -293,7 +268,7 @@ class Tracker:
             P = p @ R.T + t
             front = (np.einsum("ij,ij->i", n @ R.T, P) < 0) & (P[:, 2] > 1e-3)
             p, n, P = p[front], n[front], P[front]
-            uv, _ = _project_jac(P, K)
+            uv, _ = project_with_jacobian(P, K)
             inview = (uv[:, 0] >= 0) & (uv[:, 0] < K.width) & (uv[:, 1] >= 0) & (uv[:, 1] < K.height)
             p, n, P, uv = p[inview], n[inview], P[inview], uv[inview]
             c.n_in_view = len(p)
@@ -304,7 +279,7 @@ class Tracker:
             col = np.floor(uv[:, 0]).astype(np.int64)[:, None, None] + off[None, None, :]
             row = np.floor(uv[:, 1]).astype(np.int64)[:, None, None] + off[None, :, None]
             col, row = np.broadcast_arrays(col, row)
-            Q = _depth_points(f.depth, K, col.reshape(len(p), -1), row.reshape(len(p), -1))
+            Q = depth_points_at(f.depth, K, col.reshape(len(p), -1), row.reshape(len(p), -1))
             dist = np.linalg.norm(Q - P[:, None, :], axis=2)
             dist = np.where(np.isfinite(dist), dist, np.inf)
             j = np.argmin(dist, axis=1) if len(p) else np.zeros(0, np.int64)
@@ -330,7 +305,7 @@ class Tracker:
         P = p @ R.T + t
         if len(p) == 0:
             return
-        uv, J = _project_jac(P, K)
+        uv, J = project_with_jacobian(P, K)
         nC = m.contour_normals[k][m.contour_valid[k]] @ R.T
         n2 = np.einsum("nij,nj->ni", J, nC)
         ln = np.linalg.norm(n2, axis=1)
@@ -366,7 +341,7 @@ class Tracker:
         q = c.q_d @ T_OC[:3, :3].T + T_OC[:3, 3]
         r = np.einsum("ij,ij->i", c.n_d, c.p_d - q) / cfg.depth_sigma_m
         J = np.concatenate([c.n_d, np.cross(c.p_d, c.n_d)], axis=1) / cfg.depth_sigma_m
-        w = _robust_weights(r, cfg.huber_k, cfg.robust)
+        w = robust_weights(r, cfg.huber_k, cfg.robust)
         H += (J * w[:, None]).T @ J
         g += J.T @ (w * r)
         return len(r)
@@ -378,14 +353,13 @@ class Tracker:
         T_CO = inv_pose(f.cam.T_BC) @ T_BO
         R = T_CO[:3, :3]
         P = c.p_r @ R.T + T_CO[:3, 3]
-        uv, Jp = _project_jac(P, f.cam.K)
+        uv, Jp = project_with_jacobian(P, f.cam.K)
         floor = cfg.region_sigma_px[min(c.it, len(cfg.region_sigma_px) - 1)]
         sig = np.sqrt(np.maximum(c.var_r, floor**2))
         r = (np.einsum("ij,ij->i", c.n_r, uv - c.c_r) - c.mu_r) / sig
         b = np.einsum("ni,nij->nj", c.n_r, Jp) @ R  # d(line coordinate)/d(point in O)
         J = np.concatenate([b, np.cross(c.p_r, b)], axis=1) / sig[:, None]
-        a = np.abs(r)
-        w = cfg.region_weight * np.where(a <= cfg.huber_k, 1.0, cfg.huber_k / np.maximum(a, 1e-12))
+        w = cfg.region_weight * robust_weights(r, cfg.huber_k, "huber")
         H += (J * w[:, None]).T @ J
         g += J.T @ (w * r)
         return len(r)
@@ -420,7 +394,7 @@ class Tracker:
         m, K = self.model, f.cam.K
         p = m.contour[k][m.contour_valid[k]]
         P = p @ T_CO[:3, :3].T + T_CO[:3, 3]
-        uv, J = _project_jac(P, K)
+        uv, J = project_with_jacobian(P, K)
         n2 = np.einsum("nij,nj->ni", J, m.contour_normals[k][m.contour_valid[k]] @ T_CO[:3, :3].T)
         n2 /= np.maximum(np.linalg.norm(n2, axis=1), 1e-12)[:, None]
         s, pos = line_samples(uv, n2, self.cfg.region_samples, 1.0)
