@@ -32,6 +32,9 @@ class ViewModelConfig:
     grid: z-buffer resolution (cells across the bounding sphere's diameter) per view.
     min_cos: a surface point is kept only if its normal faces the view by at least this
       cosine (grazing points give poor point-to-plane constraints).
+    view_distance_m: the views are pinhole projections from this far (m) from the part's
+      centre, about where the cameras are (a silhouette's rim depends on the distance);
+      0: orthographic.
     seed: the surface sampling and the per-view subsampling are drawn from this seed.
     """
 
@@ -40,6 +43,7 @@ class ViewModelConfig:
     n_contour: int = 200
     grid: int = 64
     min_cos: float = 0.2
+    view_distance_m: float = 0.3
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -147,7 +151,11 @@ def build_view_model(vertices: np.ndarray, faces: np.ndarray,
     center = 0.5 * (V.min(0) + V.max(0))
     radius = float(np.linalg.norm(V - center, axis=1).max())
     G = int(cfg.grid)
-    cell = 2.0 * radius / G
+    D = float(cfg.view_distance_m)
+    if 0 < D < 2.0 * radius:
+        raise ValueError(f"view_distance_m {D} must be 0 (orthographic) or >= twice the part's radius {radius:.3f} m")
+    half = radius * (D / (D - radius) if D > 0 else 1.0)  # half-width covering the projected part
+    cell = 2.0 * half / G
     # Several samples per z-buffer cell, so the silhouette has no holes on any face.
     tri = V[F]
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
@@ -165,9 +173,12 @@ def build_view_model(vertices: np.ndarray, faces: np.ndarray,
     cont_ok = np.zeros((nv, Q), bool)
     for k, d in enumerate(dirs):
         a, b = _view_basis(d)
-        ix = np.clip(((Pc @ a + radius) / cell).astype(np.int64), 0, G - 1)
-        iy = np.clip(((Pc @ b + radius) / cell).astype(np.int64), 0, G - 1)
-        z = -(Pc @ d)  # distance from the viewer's plane (smaller = nearer)
+        z = -(Pc @ d)  # distance from the plane through the centre (smaller = nearer)
+        # Pinhole at ``view_distance_m`` (image plane through the centre), or orthographic.
+        s = D / (D + z) if D > 0 else 1.0
+        xa, yb = (Pc @ a) * s, (Pc @ b) * s
+        ix = np.clip(((xa + half) / cell).astype(np.int64), 0, G - 1)
+        iy = np.clip(((yb + half) / cell).astype(np.int64), 0, G - 1)
         pix = iy * G + ix
         zbuf = np.full(G * G, np.inf)
         np.minimum.at(zbuf, pix, z)  # nearest sample of each cell
@@ -189,7 +200,7 @@ def build_view_model(vertices: np.ndarray, faces: np.ndarray,
         # the outward normal (the front-most one would sit up to a cell inside the edge).
         on_rim = np.flatnonzero(rim.ravel()[pix] & (gn[pix] > 1e-6))
         cells = pix[on_rim]
-        out = (Pc[on_rim] @ a) * g2[cells, 0] + (Pc[on_rim] @ b) * g2[cells, 1]
+        out = xa[on_rim] * g2[cells, 0] + yb[on_rim] * g2[cells, 1]
         top = np.full(G * G, -np.inf)
         np.maximum.at(top, cells, out)
         best_all = on_rim[out >= top[cells]]
