@@ -52,7 +52,9 @@ class TrackerConfig:
       per line. region_sigma_px: per search, floor on a line's edge standard deviation
       (pixels); large early on, so the region term steers but does not dominate while the
       colour model is still rough (ICG's schedule of standard deviations).
-    region_weight: multiplies the region term against the depth term.
+    region_weight: multiplies the region term against the depth term (0.3: with 1.0 the
+      region term pulled some static frames into a 1 mm / 2 deg local minimum and the
+      benchmark sequences came out worse, see benchmarks/tracker.py).
     occlusion_margin_m: a pixel seen this much closer than the model predicts there is
       hidden behind something (the gripper): a depth correspondence there is dropped, a
       line sample there counts as neither object nor background (and is not learnt into
@@ -77,7 +79,7 @@ class TrackerConfig:
     region_steps_px: tuple[float, ...] = (3.0, 2.0, 1.0, 1.0, 1.0)
     region_samples: int = 12
     region_sigma_px: tuple[float, ...] = (4.0, 3.0, 2.0, 1.5, 1.5)
-    region_weight: float = 1.0
+    region_weight: float = 0.3
     occlusion_margin_m: float = 0.008
     hist_bins: int = 16
     hist_rate_fg: float = 0.2
