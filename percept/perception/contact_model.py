@@ -1,0 +1,330 @@
+"""Virtual contact model (voxelmap-pointshell, DLR seed Sec. 4.2), vectorised over particles.
+
+The receptacle is a signed-distance voxel map in its frame H (1 mm voxels, metres,
+positive outside the material, negative inside); the peg is a point shell in its frame O
+(points about 3 mm apart on its surface, each with the *inward* unit normal). For a peg
+pose and N candidate hole positions the model gives, per candidate:
+
+* the contact distance ``d`` (m): the deepest penetration of any shell point into the
+  receptacle, ``max_j -sdf(p_j)``, positive for penetration (seed eq. 2);
+* the class of eq. 2 with threshold ``d_t``: :data:`NO_CONTACT` (d < 0),
+  :data:`CONTACT` (0 <= d < d_t), :data:`INVALID` (d >= d_t);
+* the virtual contact wrench on the peg (6,), force N and torque Nm about O's origin,
+  in frame O: a penalty spring per penetrating point, ``f_j = k pen_j n_in_j`` (VPS:
+  the force pushes the peg back along its own inward surface normal), frictionless
+  and quasi-static as in the seed.
+
+All candidates share the peg pose and the hole orientation R_BH (the state is the hole
+position only), so in H the shell of candidate i is the same point set shifted by
+``-R_BH^T p_BH,i``: one (N, P) trilinear lookup serves them all.
+
+Both representations are built from the parts' *visual* meshes (the watertight solids
+the cameras see, ``PartBody.visuals``), not from the physics primitives. The shell keeps
+only points up to ``max_height`` above the peg tip (default: hole depth + 10 mm); higher
+points cannot reach the receptacle unless the tip is already far past an invalid depth.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy import ndimage
+
+NO_CONTACT, CONTACT, INVALID = 0, 1, 2
+
+#: Contact distance (m) reported when no shell point lies in the voxel map (far apart).
+FAR = 1.0
+
+
+@dataclass(frozen=True)
+class VoxelMap:
+    """Signed distance of a solid sampled on a regular grid.
+
+    sdf: (nx, ny, nz) float32, metres, > 0 outside the solid, < 0 inside.
+    origin: (3,) position of voxel (0, 0, 0)'s centre in the solid's frame, metres.
+    pitch: voxel edge, metres.
+    """
+
+    sdf: np.ndarray
+    origin: np.ndarray
+    pitch: float
+
+    @property
+    def lo(self) -> np.ndarray:
+        """(3,) lowest point where trilinear lookup is defined (first voxel centre)."""
+        return self.origin
+
+    @property
+    def hi(self) -> np.ndarray:
+        """(3,) highest point where trilinear lookup is defined (last voxel centre)."""
+        return self.origin + (np.array(self.sdf.shape) - 1) * self.pitch
+
+    def lookup(self, p: np.ndarray) -> np.ndarray:
+        """Trilinear signed distance at points ``p`` (..., 3) in the solid's frame (m).
+        Points outside the grid read the nearest border value (the grid's ``margin``
+        beyond the solid: free space, no penetration). float32, shape ``p.shape[:-1]``."""
+        g = (np.asarray(p, np.float32) - self.origin.astype(np.float32)) / np.float32(self.pitch)
+        return self.lookup_grid(g)
+
+    def lookup_grid(self, g: np.ndarray) -> np.ndarray:
+        """:meth:`lookup` at grid coordinates ``g`` (..., 3) float32 (voxel units from
+        voxel (0, 0, 0)'s centre); ``g`` is clipped in place."""
+        n = self.sdf.shape
+        np.clip(g, 0, np.array(n, np.float32) - np.float32(1.0001), out=g)
+        i0 = g.astype(np.int32)  # floor: g >= 0
+        f = g - i0
+        sy, sx = n[2], n[1] * n[2]
+        base = i0[..., 0] * sx + i0[..., 1] * sy + i0[..., 2]
+        flat = self.sdf.reshape(-1)
+        fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
+
+        def edge(b):  # interpolate along z (adjacent in memory)
+            v0 = flat.take(b)
+            return v0 + fz * (flat.take(b + 1) - v0)
+
+        c00, c01 = edge(base), edge(base + sy)
+        c10, c11 = edge(base + sx), edge(base + sx + sy)
+        c0 = c00 + fy * (c01 - c00)
+        c1 = c10 + fy * (c11 - c10)
+        return c0 + fx * (c1 - c0)
+
+
+@dataclass(frozen=True)
+class PointShell:
+    """Points on a body's surface with inward unit normals, in the body frame.
+
+    points: (P, 3) metres. normals_in: (P, 3) unit vectors pointing into the body.
+    """
+
+    points: np.ndarray
+    normals_in: np.ndarray
+
+
+# --------------------------------------------------------------------------- building
+def _point_triangle_distance(P: np.ndarray, A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """(M, T) Euclidean distance from points P (M, 3) to triangles (A, B, C) (T, 3) each."""
+    AB, BC, CA = B - A, C - B, A - C
+    n = np.cross(AB, -CA)
+    nn = np.linalg.norm(n, axis=1)
+    nhat = n / np.maximum(nn, 1e-30)[:, None]
+    PA = P[:, None, :] - A[None]
+    PB = P[:, None, :] - B[None]
+    PC = P[:, None, :] - C[None]
+    plane = np.einsum("mtk,tk->mt", PA, nhat)
+    inside = ((np.einsum("mtk,tk->mt", np.cross(AB[None], PA), n) >= 0)
+              & (np.einsum("mtk,tk->mt", np.cross(BC[None], PB), n) >= 0)
+              & (np.einsum("mtk,tk->mt", np.cross(CA[None], PC), n) >= 0)
+              & (nn[None] > 1e-20))
+
+    def seg(Q, E):
+        t = np.clip(np.einsum("mtk,tk->mt", Q, E) / np.maximum(np.einsum("tk,tk->t", E, E), 1e-30), 0, 1)
+        return np.linalg.norm(Q - t[..., None] * E[None], axis=2)
+
+    d_edge = np.minimum(np.minimum(seg(PA, AB), seg(PB, BC)), seg(PC, CA))
+    return np.where(inside, np.abs(plane), d_edge)
+
+
+def _occupancy(mesh: trimesh.Trimesh, xs: np.ndarray, ys: np.ndarray, zs: np.ndarray) -> np.ndarray:
+    """(nx, ny, nz) bool: voxel centres inside the watertight ``mesh``, by ray parity along
+    +z per (x, y) column (exact away from the surface, no ray library needed)."""
+    tri = mesh.triangles
+    A, B, C = tri[:, 0], tri[:, 1], tri[:, 2]
+    # Projected (xy) edge functions; vertical triangles (zero projected area) never cross.
+    det = (B[:, 0] - A[:, 0]) * (C[:, 1] - A[:, 1]) - (C[:, 0] - A[:, 0]) * (B[:, 1] - A[:, 1])
+    keep = np.abs(det) > 1e-14
+    A, B, C, det = A[keep], B[keep], C[keep], det[keep]
+    # Jitter the columns by an irrational fraction of a micrometre so no ray grazes an edge.
+    X, Y = np.meshgrid(xs + 1.37e-7, ys + 2.71e-7, indexing="ij")
+    cols = np.stack([X.ravel(), Y.ravel()], axis=1)
+    occ = np.zeros((len(xs) * len(ys), len(zs)), bool)
+    for s in range(0, len(cols), 4096):
+        c = cols[s:s + 4096]
+        px, py = c[:, 0:1] - A[None, :, 0], c[:, 1:2] - A[None, :, 1]
+        l1 = (px * (C[:, 1] - A[:, 1]) - py * (C[:, 0] - A[:, 0])) / det
+        l2 = (py * (B[:, 0] - A[:, 0]) - px * (B[:, 1] - A[:, 1])) / det
+        hit = (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
+        zc = A[:, 2] + l1 * (B[:, 2] - A[:, 2]) + l2 * (C[:, 2] - A[:, 2])
+        zc = np.where(hit, zc, -np.inf)
+        # crossings above each voxel centre: odd = inside
+        above = (zc[:, :, None] > zs[None, None, :]).sum(axis=1)
+        occ[s:s + 4096] = (above % 2) == 1
+    return occ.reshape(len(xs), len(ys), len(zs))
+
+
+def build_voxel_map(mesh: trimesh.Trimesh, pitch: float = 1e-3, margin: float = 6e-3,
+                    band: float = 4e-3, block: int = 8) -> VoxelMap:
+    """Signed-distance voxel map of a watertight mesh (its frame, metres).
+
+    Exact point-to-triangle distances within ``band`` of the surface (triangles culled
+    per ``block``^3 voxel block by their bounds), the Euclidean distance transform of the
+    occupancy beyond it (only ever compared with thresholds of a few mm). The grid covers
+    the mesh bounds plus ``margin``.
+    """
+    if not mesh.is_watertight:
+        raise ValueError("voxel map needs a watertight mesh (sign comes from ray parity)")
+    lo, hi = mesh.bounds[0] - margin, mesh.bounds[1] + margin
+    n = np.ceil((hi - lo) / pitch).astype(int) + 1
+    xs, ys, zs = (lo[k] + pitch * np.arange(n[k]) for k in range(3))
+    occ = _occupancy(mesh, xs, ys, zs)
+    edt = np.where(occ, -ndimage.distance_transform_edt(occ, sampling=pitch),
+                   ndimage.distance_transform_edt(~occ, sampling=pitch))
+    sdf = edt.copy()
+    tri = mesh.triangles
+    tlo, thi = tri.min(axis=1), tri.max(axis=1)
+    for i in range(0, n[0], block):
+        for j in range(0, n[1], block):
+            for k in range(0, n[2], block):
+                sl = (slice(i, i + block), slice(j, j + block), slice(k, k + block))
+                if np.all(np.abs(edt[sl]) > band + 2 * pitch):
+                    continue  # the whole block is far from the surface
+                blo = np.array([xs[i], ys[j], zs[k]]) - band
+                bhi = np.array([xs[min(i + block, n[0]) - 1], ys[min(j + block, n[1]) - 1],
+                                zs[min(k + block, n[2]) - 1]]) + band
+                cand = np.all((thi >= blo) & (tlo <= bhi), axis=1)
+                if not cand.any():
+                    continue
+                X, Y, Z = np.meshgrid(xs[sl[0]], ys[sl[1]], zs[sl[2]], indexing="ij")
+                P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
+                t = tri[cand]
+                d = _point_triangle_distance(P, t[:, 0], t[:, 1], t[:, 2]).min(axis=1).reshape(X.shape)
+                near = d < band
+                blk = sdf[sl]
+                blk[near] = np.where(occ[sl][near], -d[near], d[near])
+    return VoxelMap(sdf.astype(np.float32), lo.astype(np.float64), float(pitch))
+
+
+def build_point_shell(mesh: trimesh.Trimesh, spacing: float = 3e-3, max_height: float | None = None,
+                      seed: int = 0) -> PointShell:
+    """Point shell of a body mesh: about one point per ``spacing``-sized cell of its surface
+    (dense surface samples, one kept per cell, the one nearest the cell centre), with the
+    inward face normal; points above ``max_height`` (body z, m) dropped. Deterministic."""
+    count = int(np.ceil(mesh.area / (spacing / 4) ** 2))
+    pts, face = trimesh.sample.sample_surface(mesh, count, seed=seed)
+    pts = np.asarray(pts)
+    normals = -np.asarray(mesh.face_normals)[face]
+    if max_height is not None:
+        keep = pts[:, 2] <= max_height
+        pts, normals = pts[keep], normals[keep]
+    cell = np.floor(pts / spacing).astype(np.int64)
+    off = np.linalg.norm(pts - (cell + 0.5) * spacing, axis=1)
+    order = np.lexsort((off, cell[:, 2], cell[:, 1], cell[:, 0]))
+    c = cell[order]
+    first = np.ones(len(c), bool)
+    first[1:] = np.any(c[1:] != c[:-1], axis=1)
+    sel = order[first]
+    return PointShell(pts[sel].copy(), normals[sel].copy())
+
+
+# --------------------------------------------------------------------------- the model
+@dataclass
+class ContactResult:
+    """Per-candidate output of :meth:`ContactModel.evaluate` (N candidates).
+
+    distance: (N,) contact distance d, m (> 0 = penetration). cls: (N,) int8 class of
+    eq. 2. wrench: (N, 6) virtual force (N) and torque about O (Nm) on the peg, frame O;
+    None when not asked for.
+    """
+
+    distance: np.ndarray
+    cls: np.ndarray
+    wrench: np.ndarray | None
+
+
+class ContactModel:
+    """Voxelmap (receptacle, frame H) + point shell (peg, frame O) with a penalty stiffness.
+
+    stiffness: N/m per penetrating shell point (seed Table 1: 25000). d_t: class threshold
+    of eq. 2, m (2 mm).
+    """
+
+    def __init__(self, voxmap: VoxelMap, shell: PointShell, stiffness: float = 25000.0, d_t: float = 2e-3):
+        if stiffness <= 0 or d_t <= 0:
+            raise ValueError(f"stiffness and d_t must be > 0, got {stiffness}, {d_t}")
+        self.voxmap, self.shell = voxmap, shell
+        self.stiffness, self.d_t = float(stiffness), float(d_t)
+        # torque lever of each point's unit force about O: s_j x n_j (P, 3)
+        self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
+        self._normals = shell.normals_in.astype(np.float32)
+
+    @classmethod
+    def from_part(cls, part, stiffness: float = 25000.0, d_t: float = 2e-3, pitch: float = 1e-3,
+                  spacing: float = 3e-3, max_height: float | None = None) -> "ContactModel":
+        """Model of a :class:`percept.sim.parts.base.PartPair` from its visual meshes (the
+        voxel map and shell are cached per part name, parameters and mesh)."""
+        if max_height is None:
+            max_height = part.insertion_depth + 10e-3
+        peg = _merged(part.obj)
+        rec = _merged(part.receptacle)
+        vm = _cached_voxmap(_MeshKey(rec), pitch)
+        sh = _cached_shell(_MeshKey(peg), spacing, max_height)
+        return cls(vm, sh, stiffness, d_t)
+
+    def classify(self, distance: np.ndarray) -> np.ndarray:
+        """(N,) int8 class of eq. 2 for contact distances (m)."""
+        d = np.asarray(distance)
+        return np.where(d < 0, NO_CONTACT, np.where(d < self.d_t, CONTACT, INVALID)).astype(np.int8)
+
+    def evaluate(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None,
+                 wrench: bool = True) -> ContactResult:
+        """Contact distance, class and (optionally) virtual wrench for one peg pose and N
+        hole positions.
+
+        T_BO: (4, 4) peg pose in B. p_BH: (N, 3) candidate hole origins in B, m.
+        R_BH: (3, 3) hole orientation shared by all candidates (identity if None).
+        """
+        p_BH = np.atleast_2d(np.asarray(p_BH, float))
+        N = p_BH.shape[0]
+        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
+        T_BO = np.asarray(T_BO, float)
+        # shell in H up to the per-candidate shift: q_j - c_i
+        q = (self.shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
+        c = p_BH @ R_BH
+        vm = self.voxmap
+        # Keep only shell points that fall in the grid for at least one candidate.
+        sel = np.all((q >= vm.lo + c.min(0)) & (q <= vm.hi + c.max(0)), axis=1)
+        distance = np.full(N, -FAR)
+        W = np.zeros((N, 6)) if wrench else None
+        if sel.any():
+            idx = np.nonzero(sel)[0]
+            inv = np.float32(1.0 / vm.pitch)
+            qg = ((q[idx] - vm.origin) * inv).astype(np.float32)
+            cg = (c * inv).astype(np.float32)
+            pen = -vm.lookup_grid(qg[None, :, :] - cg[:, None, :])  # (N, P_sel), > 0 = penetration
+            distance = pen.max(axis=1).astype(float)
+            if wrench:
+                np.maximum(pen, 0, out=pen)
+                pen *= np.float32(self.stiffness)
+                W[:, :3] = pen @ self._normals[idx]
+                W[:, 3:] = pen @ self._lever[idx]
+        return ContactResult(distance, self.classify(distance), W)
+
+
+def _merged(body) -> trimesh.Trimesh:
+    meshes = [v.mesh for v in body.visuals]
+    return meshes[0] if len(meshes) == 1 else trimesh.util.concatenate(meshes)
+
+
+class _MeshKey:
+    """Hashable handle on a mesh (by its vertex and face bytes) for the build caches."""
+
+    def __init__(self, mesh: trimesh.Trimesh):
+        self.mesh = mesh
+        self._key = hash((np.asarray(mesh.vertices).tobytes(), np.asarray(mesh.faces).tobytes()))
+
+    def __hash__(self) -> int:
+        return self._key
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, _MeshKey) and other._key == self._key
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_voxmap(key: _MeshKey, pitch: float) -> VoxelMap:
+    return build_voxel_map(key.mesh, pitch=pitch)
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_shell(key: _MeshKey, spacing: float, max_height: float) -> PointShell:
+    return build_point_shell(key.mesh, spacing=spacing, max_height=max_height)
