@@ -10,9 +10,16 @@ pose and N candidate hole positions the model gives, per candidate:
 * the class of eq. 2 with threshold ``d_t``: :data:`NO_CONTACT` (d < 0),
   :data:`CONTACT` (0 <= d < d_t), :data:`INVALID` (d >= d_t);
 * the virtual contact wrench on the peg (6,), force N and torque Nm about O's origin,
-  in frame O: a penalty spring per penetrating point, ``f_j = k pen_j n_in_j`` (VPS:
-  the force pushes the peg back along its own inward surface normal), frictionless
-  and quasi-static as in the seed.
+  in frame O, frictionless and quasi-static as in the seed: each penetrating point
+  pushes the peg back along its own inward surface normal (VPS), and the stiffness
+  ``k`` is that of the contact as a whole, ``F = k mean_j(pen_j n_in_j)`` over the
+  penetrating points (torque likewise with ``s_j x n_in_j``). Summing ``k pen_j n_j``
+  over points instead (McNeely's plain sum) makes a flat face contact (hundreds of shell
+  points) hundreds of times stiffer than an edge contact: 10 N would then mean a
+  micrometre of penetration, a likelihood no 320 samples can hit. With the mean, 25000
+  N/m turns the 5-20 N of an insertion into 0.2-0.8 mm of virtual penetration, which is
+  what the seed's "stiffness selected such that the real contact wrenches are
+  reproducible in magnitude" asks for.
 
 All candidates share the peg pose and the hole orientation R_BH (the state is the hole
 position only), so in H the shell of candidate i is the same point set shifted by
@@ -22,6 +29,9 @@ Both representations are built from the parts' *visual* meshes (the watertight s
 the cameras see, ``PartBody.visuals``), not from the physics primitives. The shell keeps
 only points up to ``max_height`` above the peg tip (default: hole depth + 10 mm); higher
 points cannot reach the receptacle unless the tip is already far past an invalid depth.
+A second, coarser shell (6 mm) serves the class-only evaluations of the bridge test
+(``coarse=True``): they only ask whether a penetration reaches ``d_t`` = 2 mm, and they
+are ten of the eleven contact evaluations of a filter step.
 """
 from __future__ import annotations
 
@@ -239,10 +249,12 @@ class ContactModel:
     of eq. 2, m (2 mm).
     """
 
-    def __init__(self, voxmap: VoxelMap, shell: PointShell, stiffness: float = 25000.0, d_t: float = 2e-3):
+    def __init__(self, voxmap: VoxelMap, shell: PointShell, stiffness: float = 25000.0, d_t: float = 2e-3,
+                 coarse_shell: PointShell | None = None):
         if stiffness <= 0 or d_t <= 0:
             raise ValueError(f"stiffness and d_t must be > 0, got {stiffness}, {d_t}")
         self.voxmap, self.shell = voxmap, shell
+        self.coarse_shell = coarse_shell or shell
         self.stiffness, self.d_t = float(stiffness), float(d_t)
         # torque lever of each point's unit force about O: s_j x n_j (P, 3)
         self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
@@ -250,7 +262,8 @@ class ContactModel:
 
     @classmethod
     def from_part(cls, part, stiffness: float = 25000.0, d_t: float = 2e-3, pitch: float = 1e-3,
-                  spacing: float = 3e-3, max_height: float | None = None) -> "ContactModel":
+                  spacing: float = 3e-3, max_height: float | None = None,
+                  coarse_spacing: float = 6e-3) -> "ContactModel":
         """Model of a :class:`percept.sim.parts.base.PartPair` from its visual meshes (the
         voxel map and shell are cached per part name, parameters and mesh)."""
         if max_height is None:
@@ -259,7 +272,8 @@ class ContactModel:
         rec = _merged(part.receptacle)
         vm = _cached_voxmap(_MeshKey(rec), pitch)
         sh = _cached_shell(_MeshKey(peg), spacing, max_height)
-        return cls(vm, sh, stiffness, d_t)
+        coarse = _cached_shell(_MeshKey(peg), coarse_spacing, max_height)
+        return cls(vm, sh, stiffness, d_t, coarse)
 
     def classify(self, distance: np.ndarray) -> np.ndarray:
         """(N,) int8 class of eq. 2 for contact distances (m)."""
@@ -267,19 +281,22 @@ class ContactModel:
         return np.where(d < 0, NO_CONTACT, np.where(d < self.d_t, CONTACT, INVALID)).astype(np.int8)
 
     def evaluate(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None,
-                 wrench: bool = True) -> ContactResult:
+                 wrench: bool = True, coarse: bool = False) -> ContactResult:
         """Contact distance, class and (optionally) virtual wrench for one peg pose and N
         hole positions.
 
         T_BO: (4, 4) peg pose in B. p_BH: (N, 3) candidate hole origins in B, m.
         R_BH: (3, 3) hole orientation shared by all candidates (identity if None).
+        coarse: use the coarse shell (class and distance only; no wrench).
         """
+        shell = self.coarse_shell if coarse else self.shell
+        wrench = wrench and not coarse
         p_BH = np.atleast_2d(np.asarray(p_BH, float))
         N = p_BH.shape[0]
         R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
         T_BO = np.asarray(T_BO, float)
         # shell in H up to the per-candidate shift: q_j - c_i
-        q = (self.shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
+        q = (shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
         c = p_BH @ R_BH
         vm = self.voxmap
         # Keep only shell points that fall in the grid for at least one candidate.
@@ -295,9 +312,11 @@ class ContactModel:
             distance = pen.max(axis=1).astype(float)
             if wrench:
                 np.maximum(pen, 0, out=pen)
-                pen *= np.float32(self.stiffness)
+                n_pen = np.count_nonzero(pen, axis=1)
+                scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
                 W[:, :3] = pen @ self._normals[idx]
                 W[:, 3:] = pen @ self._lever[idx]
+                W *= scale[:, None]
         return ContactResult(distance, self.classify(distance), W)
 
 

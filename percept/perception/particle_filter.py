@@ -1,0 +1,341 @@
+"""Visual-tactile particle filter for a moving hole (DLR seed Sec. 4, Algorithms 1-2, Table 1).
+
+State per sample: ``x = [x, x', y, y', z, z']`` of the hole origin H in the world B
+(m, m/s); the hole orientation R_BH is known (the told receptacle pose) and shared.
+Each step (:meth:`ParticleFilter.step`):
+
+1. **propagation** (Algorithm 1): constant velocity (eq. 3) with Gaussian noise
+   ``Sigma_x`` (Table 1 gives standard deviations per step: 0.1 mm/s on x' and y'), then
+   the bridge test: up to ``l_max`` times draw ``p_II ~ N(p_I, Sigma_p,b)``; when p_II is
+   invalid (eq. 2) and the midpoint ``p_III`` is not, the sample moves to p_III; if no
+   bridge point is found it gets ``N(p_I, Sigma_p,p)``. (The seed's line 9 reads
+   "C_III = invalid" in the extracted text; a bridge point is by definition a *valid*
+   midpoint between an invalid pair, so we take it as "not invalid".) This pulls samples
+   into the narrow passage of the configuration space (the hole).
+2. **weights** (Algorithm 2), in logs: tactile ``ln s_d + ln s_F`` (eqs. 4-6) and/or visual
+   (eqs. 7-8), per the ``likelihood`` option.
+3. **estimate** = weighted mean (before resampling), then **systematic resampling**.
+
+Tactile substitution: the seed compares joint torques ``tau = J^T w`` with ``Sigma_tau =
+5 Nm`` per joint. Our end-effector has a wrist force/torque sensor instead, so we compare
+the *contact wrench on the peg in frame O* (force N, torque about O's origin Nm; the sensor
+reading with the held peg's weight removed, :func:`contact_wrench_in_peg`) with the
+virtual wrench of :class:`~percept.perception.contact_model.ContactModel`, with standard
+deviations ``sigma_force`` (5 N, the seed's per-joint figure read as newtons) and
+``sigma_torque`` (0.5 Nm: 5 N at the peg's 0.1 m lever).
+
+Visual: the blob centre (u, v) against the pinhole projection of each sample, Gaussian
+with ``sigma_v`` = 10 px and no normalisation, so that occluded samples (projection within
+``occlusion_px`` of the projected peg tip D = O) get likelihood 1 and vision cannot lower
+them. No detection (a lost blob) skips the visual term and is reported in the step.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from percept.geometry.camera import Intrinsics, project_points_world
+from percept.perception.contact_model import INVALID, ContactModel
+from percept.strict import ConfigError
+
+LIKELIHOODS = ("visual_tactile", "tactile", "visual")
+
+#: The wrist F/T sensor's site in frame E, m (``ft_site`` in percept/sim/robot.py): the
+#: measured torque is about this point.
+FT_SITE_E = (0.0, 0.0, 0.06)
+
+GRAVITY_B = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass
+class FilterParams:
+    """Filter settings (SI). Defaults are the seed's Table 1 where it gives one.
+
+    n_samples: 320. sigma_x: (6,) per-step std of the CV noise on [x, x', y, y', z, z']
+    (m, m/s). sigma_pb / sigma_pp: (3,) std of the bridge-test neighbourhood (6/6/3 mm)
+    and of the fallback jitter (0.1 mm). l_max: bridge-test tries (5). sigma_v_px: blob
+    noise (10 px). occlusion_px: occlusion radius around the projected peg (100 px).
+    sigma_d: penetration softness of eq. 4 (0.5 mm). sigma_force / sigma_torque: wrench
+    noise (see module docstring). init_z_band: width of the uniform z band of the
+    initialisation (10 mm). likelihood: "visual_tactile" | "tactile" | "visual".
+    stiffness / d_t: of the contact model (25000 N/m, 2 mm), used by :meth:`ParticleFilter.for_part`.
+    """
+
+    n_samples: int = 320
+    sigma_x: tuple[float, float, float, float, float, float] = (0.0, 1e-4, 0.0, 1e-4, 0.0, 0.0)
+    sigma_pb: tuple[float, float, float] = (6e-3, 6e-3, 3e-3)
+    sigma_pp: tuple[float, float, float] = (1e-4, 1e-4, 1e-4)
+    l_max: int = 5
+    sigma_v_px: float = 10.0
+    occlusion_px: float = 100.0
+    sigma_d: float = 0.5e-3
+    sigma_force: float = 5.0
+    sigma_torque: float = 0.5
+    init_z_band: float = 10e-3
+    likelihood: str = "visual_tactile"
+    stiffness: float = 25000.0
+    d_t: float = 2e-3
+
+    def __post_init__(self) -> None:
+        if self.likelihood not in LIKELIHOODS:
+            raise ConfigError(f"FilterParams.likelihood must be one of {LIKELIHOODS}, got {self.likelihood!r}")
+        if int(self.n_samples) != self.n_samples or self.n_samples < 1:
+            raise ConfigError(f"FilterParams.n_samples must be a positive integer, got {self.n_samples}")
+        if int(self.l_max) != self.l_max or self.l_max < 0:
+            raise ConfigError(f"FilterParams.l_max must be a non-negative integer, got {self.l_max}")
+        for name in ("sigma_v_px", "sigma_d", "sigma_force", "sigma_torque", "init_z_band"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"FilterParams.{name} must be > 0, got {getattr(self, name)}")
+        for name, n in (("sigma_x", 6), ("sigma_pb", 3), ("sigma_pp", 3)):
+            v = np.asarray(getattr(self, name), float)
+            if v.shape != (n,) or np.any(v < 0):
+                raise ConfigError(f"FilterParams.{name} must be {n} non-negative numbers, got {getattr(self, name)}")
+
+    @property
+    def uses_visual(self) -> bool:
+        return self.likelihood in ("visual_tactile", "visual")
+
+    @property
+    def uses_tactile(self) -> bool:
+        return self.likelihood in ("visual_tactile", "tactile")
+
+
+@dataclass(frozen=True)
+class PinholeCamera:
+    """A fixed monocular camera: intrinsics and optical-frame pose T_BC (4, 4)."""
+
+    K: Intrinsics
+    T_BC: np.ndarray
+
+    def project(self, P_B: np.ndarray) -> np.ndarray:
+        """(N, 2) continuous pixel coordinates of world points (N, 3) (NaN behind)."""
+        return project_points_world(np.atleast_2d(P_B), self.T_BC, self.K)
+
+    def ray(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Camera centre (3,) and unit ray directions (N, 3) in B through pixels uv (N, 2)."""
+        uv = np.atleast_2d(np.asarray(uv, float))
+        d_C = np.stack([(uv[:, 0] - self.K.cx) / self.K.fx, (uv[:, 1] - self.K.cy) / self.K.fy,
+                        np.ones(len(uv))], axis=1)
+        d_B = d_C @ self.T_BC[:3, :3].T
+        return self.T_BC[:3, 3].copy(), d_B / np.linalg.norm(d_B, axis=1, keepdims=True)
+
+
+@dataclass
+class StepReport:
+    """What one filter step did (SI; spread is the weighted std per axis before resampling).
+
+    visual_used: the visual term entered the weights. blob_lost: the visual term was
+    wanted but there was no detection. n_occluded: samples whose visual likelihood was 1.
+    n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
+    n_eff: effective sample size before resampling. ms: wall time of the step.
+    """
+
+    t: float
+    estimate: np.ndarray
+    velocity: np.ndarray
+    spread: np.ndarray
+    n_eff: float
+    visual_used: bool
+    tactile_used: bool
+    blob_lost: bool
+    n_occluded: int
+    n_bridge: int
+    n_invalid: int
+    ms: float
+
+
+def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(N,) indices drawn by systematic resampling of normalised ``weights`` (N,): one
+    uniform offset, N evenly spaced pointers; sample i is copied ~N w_i times (unbiased)."""
+    w = np.asarray(weights, float)
+    n = len(w)
+    cdf = np.cumsum(w)
+    cdf[-1] = 1.0
+    u = (rng.random() + np.arange(n)) / n
+    return np.minimum(np.searchsorted(cdf, u, side="right"), n - 1)
+
+
+def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:
+    """Normalised weights (N,) from log weights; all -inf gives uniform weights."""
+    m = np.max(log_w)
+    if not np.isfinite(m):
+        return np.full(len(log_w), 1.0 / len(log_w))
+    w = np.exp(log_w - m)
+    return w / w.sum()
+
+
+def contact_wrench_in_peg(wrench_E: np.ndarray, T_BE: np.ndarray, T_EO: np.ndarray, mass: float,
+                          com_O: np.ndarray, site_E: np.ndarray = FT_SITE_E) -> np.ndarray:
+    """The environment's wrench on the held peg, (6,) force N / torque Nm about O, frame O,
+    from the wrist reading ``Observation.wrench`` (frame E, torque about the sensor site).
+
+    The sensor reads the wrist's load on the hand: in quasi-static equilibrium it is minus
+    the peg's weight (``mass`` kg at ``com_O``) minus the contact wrench, so both are
+    undone here (free air gives zero)."""
+    w = np.asarray(wrench_E, float)
+    R_EB = np.asarray(T_BE, float)[:3, :3].T
+    s = np.asarray(site_E, float)
+    weight_E = mass * (R_EB @ GRAVITY_B)
+    com_E = T_EO[:3, :3] @ np.asarray(com_O, float) + T_EO[:3, 3]
+    F_E = -w[:3] - weight_E
+    M_site = -w[3:] - np.cross(com_E - s, weight_E)
+    M_O = M_site + np.cross(s - T_EO[:3, 3], F_E)  # about O's origin
+    R_OE = T_EO[:3, :3].T
+    return np.concatenate([R_OE @ F_E, R_OE @ M_O])
+
+
+class ParticleFilter:
+    """Samples (N, 6) ``[x, x', y, y', z, z']`` of the hole origin in B with log weights.
+
+    model: the virtual contact model (receptacle in H, peg in O). camera: the fixed camera
+    (needed for the visual likelihood and the initialisation). R_BH: (3, 3) known hole
+    orientation (identity if None). seed: the filter's own random stream.
+    """
+
+    def __init__(self, model: ContactModel, camera: PinholeCamera | None, params: FilterParams | None = None,
+                 R_BH: np.ndarray | None = None, seed: int = 0):
+        self.model = model
+        self.camera = camera
+        self.params = params or FilterParams()
+        if self.params.uses_visual and camera is None:
+            raise ConfigError(f"likelihood {self.params.likelihood!r} needs a camera")
+        self.R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
+        self.rng = np.random.default_rng(seed)
+        self.x: np.ndarray | None = None
+        self.log_w: np.ndarray | None = None
+        self.t: float | None = None
+        self.lost_blobs = 0
+
+    @classmethod
+    def for_part(cls, part, camera: PinholeCamera | None, params: FilterParams | None = None,
+                 R_BH: np.ndarray | None = None, seed: int = 0) -> "ParticleFilter":
+        """A filter with the contact model of ``part`` (a PartPair) at ``params``' stiffness/d_t."""
+        params = params or FilterParams()
+        return cls(ContactModel.from_part(part, stiffness=params.stiffness, d_t=params.d_t), camera, params,
+                   R_BH, seed)
+
+    # ----------------------------------------------------------------- state
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 3) sample positions, m (a view)."""
+        return self.x[:, 0::2]
+
+    def initialise_from_detection(self, uv: np.ndarray, z_centre: float, t: float = 0.0) -> None:
+        """Samples along the camera ray through the first detection ``uv`` (2,) px (each with
+        the detector's ``sigma_v`` pixel noise), z uniform in ``z_centre`` +- init_z_band / 2
+        (m, world), velocity zero (the seed assumes the hole still at start)."""
+        if self.camera is None:
+            raise ConfigError("initialisation from a detection needs a camera")
+        p = self.params
+        n = p.n_samples
+        uvs = np.asarray(uv, float)[None] + self.rng.normal(0, p.sigma_v_px, (n, 2))
+        o, d = self.camera.ray(uvs)
+        z = z_centre + self.rng.uniform(-p.init_z_band / 2, p.init_z_band / 2, n)
+        if np.any(np.abs(d[:, 2]) < 1e-9):
+            raise ValueError("camera rays parallel to the z band: cannot initialise")
+        s = (z - o[2]) / d[:, 2]
+        P = o[None] + s[:, None] * d
+        self.initialise(P, t)
+
+    def initialise(self, positions: np.ndarray, t: float = 0.0) -> None:
+        """Start from given sample positions (N, 3) m, zero velocity, equal weights."""
+        P = np.asarray(positions, float)
+        self.x = np.zeros((len(P), 6))
+        self.x[:, 0::2] = P
+        self.log_w = np.zeros(len(P))
+        self.t = float(t)
+
+    # ----------------------------------------------------------------- steps
+    def propagate(self, dt: float, T_BO: np.ndarray) -> int:
+        """Algorithm 1 for all samples at once; returns how many moved to a bridge point."""
+        p = self.params
+        n = len(self.x)
+        # eq. 3: positions advance by velocity * dt; Gaussian noise on every component
+        self.x[:, 0::2] += self.x[:, 1::2] * dt
+        self.x += self.rng.normal(0, 1, self.x.shape) * np.asarray(p.sigma_x)
+        p_I = self.x[:, 0::2].copy()
+        out = p_I + self.rng.normal(0, 1, (n, 3)) * np.asarray(p.sigma_pp)
+        active = np.arange(n)
+        n_bridge = 0
+        for _ in range(p.l_max):
+            if len(active) == 0:
+                break
+            p_II = p_I[active] + self.rng.normal(0, 1, (len(active), 3)) * np.asarray(p.sigma_pb)
+            inv = self.model.evaluate(T_BO, p_II, self.R_BH, coarse=True).cls == INVALID
+            if not inv.any():
+                continue
+            cand = active[inv]
+            p_III = 0.5 * (p_I[cand] + p_II[inv])
+            ok = self.model.evaluate(T_BO, p_III, self.R_BH, coarse=True).cls != INVALID
+            out[cand[ok]] = p_III[ok]
+            n_bridge += int(ok.sum())
+            active = np.setdiff1d(active, cand[ok], assume_unique=True)
+        self.x[:, 0::2] = out
+        return n_bridge
+
+    def tactile_log_likelihood(self, T_BO: np.ndarray, wrench_O: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(ln s_d + ln s_F (N,), classes (N,)): eq. 4 (penetration beyond d_t is penalised
+        with sigma_d) and eq. 5 on the peg-frame wrench (skipped when ``wrench_O`` is None)."""
+        p = self.params
+        res = self.model.evaluate(T_BO, self.positions, self.R_BH, wrench=wrench_O is not None)
+        excess = np.maximum(res.distance - self.model.d_t, 0.0)
+        ll = -0.5 * (excess / p.sigma_d) ** 2
+        if wrench_O is not None:
+            sig = np.array([p.sigma_force] * 3 + [p.sigma_torque] * 3)
+            ll = ll - 0.5 * np.sum(((res.wrench - np.asarray(wrench_O, float)[None]) / sig) ** 2, axis=1)
+        return ll, res.cls
+
+    def visual_log_likelihood(self, uv: np.ndarray, T_BO: np.ndarray) -> tuple[np.ndarray, int]:
+        """(eq. 8 in logs without normalisation (N,), number of occluded samples): samples
+        projecting within ``occlusion_px`` of the projected peg tip get 0 (likelihood 1)."""
+        p = self.params
+        proj = self.camera.project(self.positions)
+        ll = -0.5 * np.sum(((proj - np.asarray(uv, float)[None]) / p.sigma_v_px) ** 2, axis=1)
+        peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
+        occluded = np.linalg.norm(proj - peg[None], axis=1) < p.occlusion_px
+        ll = np.where(np.isfinite(ll), ll, -np.inf)
+        ll[occluded] = 0.0
+        return ll, int(occluded.sum())
+
+    def step(self, t: float, T_BO: np.ndarray, wrench_O: np.ndarray | None = None,
+             uv: np.ndarray | None = None) -> StepReport:
+        """One propagate-weight-resample cycle at time ``t`` (s) for the measured peg pose
+        T_BO (4, 4), the measured contact wrench on the peg in O (6,) (None: none) and the
+        blob centre uv (2,) px (None: no detection)."""
+        if self.x is None:
+            raise RuntimeError("ParticleFilter.step before initialisation")
+        t0 = time.perf_counter()
+        p = self.params
+        dt = max(float(t) - self.t, 0.0)
+        self.t = float(t)
+        n_bridge = self.propagate(dt, T_BO)
+        log_w = np.zeros(len(self.x))
+        n_invalid, n_occ = 0, 0
+        tactile_used = p.uses_tactile
+        if tactile_used:
+            ll, cls = self.tactile_log_likelihood(T_BO, wrench_O)
+            log_w += ll
+            n_invalid = int(np.sum(cls == INVALID))
+        visual_used = p.uses_visual and uv is not None
+        blob_lost = p.uses_visual and uv is None
+        if blob_lost:
+            self.lost_blobs += 1
+        if visual_used:
+            ll, n_occ = self.visual_log_likelihood(uv, T_BO)
+            log_w += ll
+        # Bootstrap filter: resampled every step, so the prior weights are uniform.
+        w = normalise_log_weights(log_w)
+        P = self.x
+        mean = w @ P
+        var = w @ (P - mean) ** 2
+        self.log_w = np.log(np.maximum(w, 1e-300))
+        idx = systematic_resample(w, self.rng)
+        self.x = self.x[idx].copy()
+        self.log_w = np.zeros(len(self.x))
+        return StepReport(t=self.t, estimate=mean[0::2].copy(), velocity=mean[1::2].copy(),
+                          spread=np.sqrt(var[0::2]), n_eff=float(1.0 / np.sum(w ** 2)),
+                          visual_used=visual_used, tactile_used=tactile_used, blob_lost=blob_lost,
+                          n_occluded=n_occ, n_bridge=n_bridge, n_invalid=n_invalid,
+                          ms=(time.perf_counter() - t0) * 1e3)

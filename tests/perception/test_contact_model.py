@@ -1,0 +1,116 @@
+"""Voxelmap-pointshell contact model (percept/perception/contact_model.py) on the DLR parts."""
+import numpy as np
+import pytest
+
+from percept.perception.contact_model import CONTACT, INVALID, NO_CONTACT, ContactModel
+from percept.sim.parts import dlr
+
+
+@pytest.fixture(scope="module")
+def round_model():
+    return ContactModel.from_part(dlr.round_peg_round_hole())
+
+
+@pytest.fixture(scope="module")
+def square_model():
+    return ContactModel.from_part(dlr.square_peg_square_hole())
+
+
+def _peg_at(x, y, z):
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def _one(model, T_BO, p_BH=(0.0, 0.0, 0.0)):
+    r = model.evaluate(T_BO, np.array([p_BH]))
+    return r.distance[0], r.cls[0], r.wrench[0]
+
+
+def test_voxel_map_matches_the_square_block_near_its_surfaces(square_model):
+    vm = square_model.voxmap
+    # (point in H, exact signed distance): above the top face, inside the wall, in the hole
+    cases = [((0.047, 0.003, 0.0015), 0.0015), ((0.047, 0.003, -0.001), -0.001),
+             ((0.0395, 0.0, -0.03), 0.0005), ((0.0405, 0.0, -0.03), -0.0005),
+             ((0.0, 0.0, -0.0585), 0.0015)]
+    for p, d in cases:
+        assert vm.lookup(np.array(p)) == pytest.approx(d, abs=2e-5), p
+
+
+def test_apart_gives_no_contact_and_zero_wrench(round_model):
+    d, cls, w = _one(round_model, _peg_at(0.0, 0.0, 0.01))
+    assert cls == NO_CONTACT and d < 0
+    assert np.all(w == 0)
+    # centred in the hole, 20 mm in: 0.1 mm radial clearance, still no contact
+    d, cls, w = _one(round_model, _peg_at(0.0, 0.0, -0.02))
+    assert cls == NO_CONTACT and -0.3e-3 < d < 0
+    assert np.all(w == 0)
+
+
+@pytest.mark.parametrize("model_name", ["round_model", "square_model"])
+def test_peg_pressed_on_the_top_is_pushed_along_plus_z(model_name, request):
+    model = request.getfixturevalue(model_name)
+    # 30 mm off the axis the peg's face overhangs the top face of the block
+    d, cls, w = _one(model, _peg_at(0.03, 0.0, -0.3e-3))
+    assert cls == CONTACT and d == pytest.approx(0.3e-3, abs=0.05e-3)
+    F = w[:3]
+    assert F[2] / np.linalg.norm(F) > 0.99
+    # the contact stiffness: 25000 N/m at about the penetration
+    assert F[2] == pytest.approx(25000 * 0.3e-3, rel=0.2)
+    # the same pose with the hole rotated into B: the force follows H's +z, expressed in O
+    R = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # H's z is B's y
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = R @ np.array([0.03, 0.0, -0.3e-3])
+    w_rot = model.evaluate(T, np.zeros((1, 3)), R_BH=R).wrench[0]
+    assert np.allclose(w_rot, w, atol=1e-3)
+
+
+@pytest.mark.parametrize("model_name,offset,wall_normal", [
+    ("round_model", (0.3e-3, 0.0), (-1.0, 0.0)),
+    ("round_model", (0.0, -0.3e-3), (0.0, 1.0)),
+    ("square_model", (0.0, 0.3e-3), (0.0, -1.0)),
+])
+def test_peg_touching_a_hole_wall_is_pushed_away_from_it(model_name, offset, wall_normal, request):
+    model = request.getfixturevalue(model_name)
+    d, cls, w = _one(model, _peg_at(offset[0], offset[1], -0.02))
+    assert cls == CONTACT and d > 0
+    F = w[:3]
+    away = np.array([*wall_normal, 0.0])
+    assert F @ away / np.linalg.norm(F) > 0.95
+
+
+def test_deep_interpenetration_is_invalid(round_model):
+    assert _one(round_model, _peg_at(0.03, 0.0, -5e-3))[1] == INVALID  # 5 mm into the top face
+    assert _one(round_model, _peg_at(4e-3, 0.0, -0.02))[1] == INVALID  # 4 mm into the wall
+    assert _one(round_model, _peg_at(0.0, 0.0, -0.063))[1] == INVALID  # 3 mm into the floor
+
+
+def test_classes_follow_eq_2(round_model):
+    cls = round_model.classify(np.array([-1e-3, 0.0, 1e-3, 1.999e-3, 2e-3, 5e-3]))
+    assert cls.tolist() == [NO_CONTACT, CONTACT, CONTACT, CONTACT, INVALID, INVALID]
+
+
+def test_all_candidates_at_once_equal_one_at_a_time(round_model):
+    rng = np.random.default_rng(0)
+    T = _peg_at(0.0, 0.0, -0.01)
+    P = rng.normal(0, 1.5e-3, (40, 3))
+    batch = round_model.evaluate(T, P)
+    for i in range(0, 40, 7):
+        one = round_model.evaluate(T, P[i:i + 1])
+        assert one.distance[0] == pytest.approx(batch.distance[i], abs=1e-7)
+        assert np.allclose(one.wrench[0], batch.wrench[i], atol=1e-4)
+    assert set(batch.cls.tolist()) >= {CONTACT, INVALID}  # the draw spans several classes
+
+
+def test_shells_cover_the_peg_at_their_spacing(round_model):
+    sh = round_model.shell
+    assert np.allclose(np.linalg.norm(sh.normals_in, axis=1), 1.0)
+    side = sh.points[:, 2] > 0.01
+    # inward normals of the side points point to the axis
+    radial = sh.points[side, :2] / np.linalg.norm(sh.points[side, :2], axis=1, keepdims=True)
+    assert np.all(np.sum(radial * sh.normals_in[side, :2], axis=1) < -0.99)
+    # about one point per 3 mm x 3 mm of the kept surface (bottom + side up to 70 mm)
+    area = np.pi * 0.03945 ** 2 + 2 * np.pi * 0.03945 * 0.07
+    assert 0.6 < len(sh.points) * 9e-6 / area < 1.6
+    assert len(round_model.coarse_shell.points) < len(sh.points) / 3
