@@ -1,0 +1,187 @@
+"""DLR visual-tactile particle filter (percept/perception/particle_filter.py) on synthetic
+measurements: wrenches from the contact model at the true hole, blob centres from the
+true hole's projection, both with noise."""
+import numpy as np
+import pytest
+
+from percept.geometry.camera import Intrinsics
+from percept.perception.blob import BlobDetector
+from percept.perception.contact_model import INVALID
+from percept.perception.particle_filter import (
+    FilterParams,
+    ParticleFilter,
+    PinholeCamera,
+    contact_wrench_in_peg,
+    normalise_log_weights,
+    systematic_resample,
+)
+from percept.sim.parts import dlr
+from percept.strict import ConfigError
+
+HOLE0 = np.array([0.52, 0.03, 0.0])
+
+
+@pytest.fixture(scope="module")
+def pf_part():
+    return dlr.round_peg_round_hole()
+
+
+@pytest.fixture(scope="module")
+def pf_camera():
+    """A fixed camera 1 m above the table looking straight down (the seed's 1620 x 1220)."""
+    T_BC = np.eye(4)
+    T_BC[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T_BC[:3, 3] = [0.5, 0.0, 1.0]
+    return PinholeCamera(Intrinsics.from_fovy(40, 1620, 1220), T_BC)
+
+
+def _peg(tip):
+    T = np.eye(4)
+    T[:3, 3] = tip
+    return T
+
+
+def test_systematic_resampling_is_normalised_and_unbiased():
+    rng = np.random.default_rng(0)
+    w = normalise_log_weights(np.log(rng.random(50)) * 3)
+    assert w.sum() == pytest.approx(1.0) and np.all(w >= 0)
+    counts = np.zeros(50)
+    for _ in range(2000):
+        idx = systematic_resample(w, rng)
+        c = np.bincount(idx, minlength=50)
+        # systematic: each sample is copied floor(N w) or ceil(N w) times
+        assert np.all(c >= np.floor(50 * w) - 1e-9) and np.all(c <= np.ceil(50 * w) + 1e-9)
+        counts += c
+    assert np.allclose(counts / 2000, 50 * w, atol=0.05)
+    # all -inf (every sample impossible) falls back to uniform instead of NaN
+    assert np.allclose(normalise_log_weights(np.full(4, -np.inf)), 0.25)
+
+
+def test_bridge_test_draws_samples_into_the_narrow_passage(pf_part):
+    """Peg 20 mm into the (true) hole; samples spread +-6 mm around it. The hole's valid
+    set is a passage of about +-2 mm (d_t) laterally: the bridge test moves samples into it."""
+    rng = np.random.default_rng(1)
+    start = HOLE0 + rng.uniform(-6e-3, 6e-3, (320, 3))
+    T = _peg(HOLE0 + [0.0, 0.0, -0.02])
+    fractions = {}
+    for l_max in (0, 5):
+        pf = ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="tactile", l_max=l_max), seed=2)
+        pf.initialise(start)
+        n_bridge = pf.propagate(0.0, T)
+        cls = pf.model.evaluate(T, pf.positions).cls
+        fractions[l_max] = np.mean(cls != INVALID)
+        if l_max:
+            assert n_bridge > 40
+    assert fractions[0] < 0.3  # jitter alone leaves most samples where they were
+    assert fractions[5] > 2 * fractions[0]
+
+
+def _run(pf, cam, rng, steps, hole_at, tip_at, dt=0.2, drop_blob=lambda k: False):
+    reports = []
+    for k in range(1, steps + 1):
+        t = k * dt
+        hole, tip = hole_at(t), tip_at(k, hole_at(t))
+        T = _peg(tip)
+        w = pf.model.evaluate(T, hole[None]).wrench[0] + rng.normal(0, [0.5] * 3 + [0.02] * 3)
+        uv = cam.project(hole[None])[0] + rng.normal(0, 2.0, 2)
+        if np.linalg.norm(uv - cam.project(tip[None])[0]) < 100 or drop_blob(k):
+            uv = None  # the peg hides the hole / the detector lost it
+        reports.append((hole, pf.step(t, T, w, uv)))
+    return reports
+
+
+def test_filter_converges_on_a_static_hole(pf_part, pf_camera):
+    rng = np.random.default_rng(3)
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(), seed=4)
+    pf.initialise_from_detection(pf_camera.project(HOLE0[None])[0] + rng.normal(0, 2.0, 2), 0.0)
+    depth = pf_part.insertion_depth
+
+    def tip(k, hole):  # off to the side for 5 steps, then straight down into the hole, then press
+        if k <= 5:
+            return hole + [0.15, 0.0, 0.1]
+        return hole + [0.0, 0.0, max(0.006 - 0.003 * (k - 5), -depth - 0.4e-3)]
+
+    reports = _run(pf, pf_camera, rng, 34, lambda t: HOLE0, tip)
+    first = reports[0][1]
+    hole, last = reports[-1]
+    err = np.abs(last.estimate - hole)
+    assert np.all(err[:2] < 0.5e-3), err
+    assert err[2] < 1.5e-3, err
+    assert np.all(last.spread < 1.5e-3)
+    assert np.all(last.spread < 0.3 * first.spread)  # it narrowed from the camera ray's spread
+    assert all(r.tactile_used for _, r in reports)
+
+
+def test_filter_tracks_a_hole_moving_at_2_mm_per_s(pf_part, pf_camera):
+    rng = np.random.default_rng(5)
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(), seed=6)
+    pf.initialise_from_detection(pf_camera.project(HOLE0[None])[0], 0.0)
+    v = np.array([2e-3, -1e-3, 0.0]) / np.sqrt(1.25) * 1.0  # 2 mm/s along a line in the table plane
+    v = v / np.linalg.norm(v) * 2e-3
+    reports = _run(pf, pf_camera, rng, 100, lambda t: HOLE0 + v * t, lambda k, h: h + [0.2, 0.0, 0.15])
+    hole, last = reports[-1]
+    assert np.linalg.norm(hole - HOLE0) > 0.035  # it really moved 40 mm
+    assert np.linalg.norm((last.estimate - hole)[:2]) < 2.5e-3
+    assert np.linalg.norm(last.velocity[:2] - v[:2]) < 1e-3
+
+
+def test_lost_blob_keeps_the_filter_running_and_is_reported(pf_part, pf_camera):
+    rng = np.random.default_rng(7)
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(), seed=8)
+    pf.initialise_from_detection(pf_camera.project(HOLE0[None])[0], 0.0)
+    reports = _run(pf, pf_camera, rng, 12, lambda t: HOLE0, lambda k, h: h + [0.2, 0.0, 0.15],
+                   drop_blob=lambda k: 4 <= k <= 8)
+    lost = [r.blob_lost for _, r in reports]
+    assert lost == [4 <= k <= 8 for k in range(1, 13)]
+    assert not any(r.visual_used for _, r in reports[3:8])
+    assert pf.lost_blobs == 5
+    assert all(np.all(np.isfinite(r.estimate)) for _, r in reports)
+    assert np.linalg.norm(reports[-1][1].estimate[:2] - HOLE0[:2]) < 5e-3
+
+
+def test_likelihood_option(pf_part, pf_camera):
+    with pytest.raises(ConfigError, match="likelihood"):
+        FilterParams(likelihood="haptic")
+    with pytest.raises(ConfigError, match="camera"):
+        ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="visual"))
+    pf = ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="tactile", n_samples=50))
+    pf.initialise(np.tile(HOLE0, (50, 1)))
+    r = pf.step(0.2, _peg(HOLE0 + [0, 0, 0.05]), np.zeros(6), uv=np.array([10.0, 10.0]))
+    assert r.tactile_used and not r.visual_used and not r.blob_lost
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(likelihood="visual", n_samples=50))
+    pf.initialise(np.tile(HOLE0, (50, 1)))
+    r = pf.step(0.2, _peg(HOLE0 + [0, 0, 0.05]), np.zeros(6), uv=None)
+    assert not r.tactile_used and r.blob_lost and r.n_invalid == 0
+
+
+def test_contact_wrench_in_peg_undoes_weight_and_sensor_frame():
+    rng = np.random.default_rng(9)
+    from percept.geometry.se3 import se3_exp
+
+    T_BE = se3_exp(np.array([0.5, 0.1, 0.3, 0.2, -0.15, 0.4]))
+    T_EO = se3_exp(np.array([0.0, 0.0, -0.08, 0.05, 0.0, 0.1]))
+    mass, com_O = 0.3, np.array([0.0, 0.0, 0.05])
+    T_BO = T_BE @ T_EO
+    site_B = T_BE[:3, :3] @ np.array([0.0, 0.0, 0.06]) + T_BE[:3, 3]
+    com_B = T_BO[:3, :3] @ com_O + T_BO[:3, 3]
+    g = mass * np.array([0.0, 0.0, -9.81])
+    F_B = rng.normal(0, 10, 3)  # contact force on the peg, applied at its tip O
+    R_EB = T_BE[:3, :3].T
+    load_E = R_EB @ (F_B + g)
+    moment_E = R_EB @ (np.cross(T_BO[:3, 3] - site_B, F_B) + np.cross(com_B - site_B, g))
+    reading = -np.concatenate([load_E, moment_E])  # what the wrist sensor reports
+    w = contact_wrench_in_peg(reading, T_BE, T_EO, mass, com_O)
+    assert np.allclose(w[:3], T_BO[:3, :3].T @ F_B, atol=1e-9)
+    assert np.allclose(w[3:], 0.0, atol=1e-9)  # applied at O: no torque about O
+    free = -np.concatenate([R_EB @ g, R_EB @ np.cross(com_B - site_B, g)])
+    assert np.allclose(contact_wrench_in_peg(free, T_BE, T_EO, mass, com_O), 0.0, atol=1e-9)
+
+
+def test_blob_detector_finds_a_dark_disc_and_reports_none_without_one():
+    import cv2
+
+    img = np.full((480, 640, 3), 200, np.uint8)
+    cv2.circle(img, (400, 150), 40, (20, 20, 20), -1)
+    uv = BlobDetector().detect(img)
+    assert uv is not None and np.allclose(uv, (400.5, 150.5), atol=1.0)
+    assert BlobDetector().detect(np.full((480, 640, 3), 200, np.uint8)) is None
