@@ -87,7 +87,8 @@ class VoxelMap:
         n = self.sdf.shape
         np.clip(g, 0, np.array(n, np.float32) - np.float32(1.0001), out=g)
         i0 = g.astype(np.int32)  # floor: g >= 0
-        f = g - i0
+        g -= i0  # in place: the fractions stay float32 (g - i0 would be float64)
+        f = g
         sy, sx = n[2], n[1] * n[2]
         base = i0[..., 0] * sx + i0[..., 1] * sy + i0[..., 2]
         flat = self.sdf.reshape(-1)
