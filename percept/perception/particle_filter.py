@@ -109,6 +109,14 @@ class PinholeCamera:
     K: Intrinsics
     T_BC: np.ndarray
 
+    @classmethod
+    def from_calib(cls, calib) -> "PinholeCamera":
+        """The camera an Observation's ``calib[name]`` (a CameraCalib) describes; it must be
+        world-mounted (the seed's eye-to-hand camera, T_BV = const)."""
+        if calib.mount != "world" or calib.T_BC is None:
+            raise ConfigError(f"the particle filter needs a fixed (world) camera, got mount {calib.mount!r}")
+        return cls(calib.K, np.asarray(calib.T_BC, float).copy())
+
     def project(self, P_B: np.ndarray) -> np.ndarray:
         """(N, 2) continuous pixel coordinates of world points (N, 3) (NaN behind)."""
         return project_points_world(np.atleast_2d(P_B), self.T_BC, self.K)

@@ -154,6 +154,17 @@ def test_likelihood_option(pf_part, pf_camera):
     assert not r.tactile_used and r.blob_lost and r.n_invalid == 0
 
 
+def test_camera_from_calib_needs_a_world_camera(pf_camera):
+    from percept.sim.observation import CameraCalib
+
+    cam = PinholeCamera.from_calib(CameraCalib(pf_camera.K, "world", T_BC=pf_camera.T_BC))
+    assert np.allclose(cam.project(HOLE0[None]), pf_camera.project(HOLE0[None]))
+    o, d = cam.ray(cam.project(HOLE0[None]))
+    assert np.allclose(np.cross(HOLE0 - o, d[0]), 0.0, atol=1e-9)  # the ray passes through the point
+    with pytest.raises(ConfigError, match="world"):
+        PinholeCamera.from_calib(CameraCalib(pf_camera.K, "hand", T_EC=np.eye(4)))
+
+
 def test_contact_wrench_in_peg_undoes_weight_and_sensor_frame():
     rng = np.random.default_rng(9)
     from percept.geometry.se3 import se3_exp
