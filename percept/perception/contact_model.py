@@ -48,7 +48,7 @@ NO_CONTACT, CONTACT, INVALID = 0, 1, 2
 FAR = 1.0
 
 #: Lookups per chunk in :meth:`ContactModel.evaluate` (cache-sized temporaries).
-CHUNK_POINTS = 8192
+CHUNK_POINTS = 16384
 
 
 @dataclass(frozen=True)
@@ -79,30 +79,34 @@ class VoxelMap:
         Points outside the grid read the nearest border value (the grid's ``margin``
         beyond the solid: free space, no penetration). float32, shape ``p.shape[:-1]``."""
         g = (np.asarray(p, np.float32) - self.origin.astype(np.float32)) / np.float32(self.pitch)
-        return self.lookup_grid(g)
+        return self.lookup_grid(*(np.ascontiguousarray(g[..., k]) for k in range(3)))
 
-    def lookup_grid(self, g: np.ndarray) -> np.ndarray:
-        """:meth:`lookup` at grid coordinates ``g`` (..., 3) float32 (voxel units from
-        voxel (0, 0, 0)'s centre); ``g`` is clipped in place."""
+    def lookup_grid(self, gx: np.ndarray, gy: np.ndarray, gz: np.ndarray) -> np.ndarray:
+        """:meth:`lookup` at grid coordinates (voxel units from voxel (0, 0, 0)'s centre),
+        one float32 array per axis, all of one shape (separate contiguous arrays: strided
+        views of an (..., 3) array make every elementwise pass slower); they are clipped
+        and overwritten with the fractions in place."""
         n = self.sdf.shape
-        np.clip(g, 0, np.array(n, np.float32) - np.float32(1.0001), out=g)
-        i0 = g.astype(np.int32)  # floor: g >= 0
-        g -= i0  # in place: the fractions stay float32 (g - i0 would be float64)
-        f = g
         sy, sx = n[2], n[1] * n[2]
-        base = i0[..., 0] * sx + i0[..., 1] * sy + i0[..., 2]
+        base = None
+        for g, nk, stride in ((gx, n[0], sx), (gy, n[1], sy), (gz, n[2], 1)):
+            np.clip(g, 0, np.float32(nk - 1.0001), out=g)
+            i = g.astype(np.intp)  # floor: g >= 0; intp so take() need not convert
+            g -= i  # the fraction, float32 in place
+            if stride != 1:
+                i *= stride
+            base = i if base is None else base + i
         flat = self.sdf.reshape(-1)
-        fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
 
-        def edge(b):  # interpolate along z (adjacent in memory)
-            v0 = flat.take(b)
-            return v0 + fz * (flat.take(b + 1) - v0)
+        def edge(off):  # interpolate along z (adjacent in memory); shifted views, no index sums
+            v0 = flat[off:].take(base)
+            return v0 + gz * (flat[off + 1:].take(base) - v0)
 
-        c00, c01 = edge(base), edge(base + sy)
-        c10, c11 = edge(base + sx), edge(base + sx + sy)
-        c0 = c00 + fy * (c01 - c00)
-        c1 = c10 + fy * (c11 - c10)
-        return c0 + fx * (c1 - c0)
+        c00, c01 = edge(0), edge(sy)
+        c10, c11 = edge(sx), edge(sx + sy)
+        c0 = c00 + gy * (c01 - c00)
+        c1 = c10 + gy * (c11 - c10)
+        return c0 + gx * (c1 - c0)
 
 
 @dataclass(frozen=True)
@@ -318,7 +322,8 @@ class ContactModel:
             step = max(1, CHUNK_POINTS // len(idx))
             for a in range(0, N, step):
                 b = min(N, a + step)
-                pen = -vm.lookup_grid(qg[None, :, :] - cg[a:b, None, :])  # (n, P_sel), > 0 = penetration
+                g = [qg[None, :, k] - cg[a:b, k, None] for k in range(3)]
+                pen = -vm.lookup_grid(*g)  # (n, P_sel), > 0 = penetration
                 distance[a:b] = pen.max(axis=1)
                 if wrench:
                     np.maximum(pen, 0, out=pen)
