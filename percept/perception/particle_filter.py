@@ -213,6 +213,7 @@ class ParticleFilter:
         self.rng = np.random.default_rng(seed)
         self.x: np.ndarray | None = None
         self.log_w: np.ndarray | None = None
+        self.weights: np.ndarray | None = None
         self.t: float | None = None
         self.lost_blobs = 0
 
@@ -338,7 +339,7 @@ class ParticleFilter:
         P = self.x
         mean = w @ P
         var = w @ (P - mean) ** 2
-        self.log_w = np.log(np.maximum(w, 1e-300))
+        self.weights = w  # before resampling, for plots of the sample distribution
         idx = systematic_resample(w, self.rng)
         self.x = self.x[idx].copy()
         self.log_w = np.zeros(len(self.x))

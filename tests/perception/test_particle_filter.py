@@ -140,8 +140,13 @@ def test_lost_blob_keeps_the_filter_running_and_is_reported(pf_part, pf_camera):
 
 
 def test_likelihood_option(pf_part, pf_camera):
+    from percept.strict import from_dict
+
     with pytest.raises(ConfigError, match="likelihood"):
         FilterParams(likelihood="haptic")
+    with pytest.raises(ConfigError, match="likelyhood"):
+        from_dict(FilterParams, {"likelyhood": "visual"})
+    assert from_dict(FilterParams, {"likelihood": "visual", "l_max": 3}).l_max == 3
     with pytest.raises(ConfigError, match="camera"):
         ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="visual"))
     pf = ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="tactile", n_samples=50))
