@@ -36,6 +36,7 @@ are ten of the eleven contact evaluations of a filter step.
 from __future__ import annotations
 
 import functools
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -317,8 +318,8 @@ class ContactModel:
             qg = ((q[idx] - vm.origin) * inv).astype(np.float32)
             cg = (c * inv).astype(np.float32)
             nrm, lev = self._normals[idx], self._lever[idx]
-            # candidates in chunks of about CHUNK_POINTS lookups: the (n, P, 3) temporaries
-            # then stay in cache, twice as fast as one pass over all N
+            # candidates in chunks of about CHUNK_POINTS lookups: the (n, P) temporaries
+            # then stay in cache, several times faster than one pass over all N
             step = max(1, CHUNK_POINTS // len(idx))
             for a in range(0, N, step):
                 b = min(N, a + step)
@@ -340,14 +341,16 @@ def _merged(body) -> trimesh.Trimesh:
 
 
 class _MeshKey:
-    """Hashable handle on a mesh (by its vertex and face bytes) for the build caches."""
+    """Hashable handle on a mesh (a digest of its vertex and face bytes) for the build caches."""
 
     def __init__(self, mesh: trimesh.Trimesh):
         self.mesh = mesh
-        self._key = hash((np.asarray(mesh.vertices).tobytes(), np.asarray(mesh.faces).tobytes()))
+        h = hashlib.sha256(np.ascontiguousarray(mesh.vertices, np.float64).tobytes())
+        h.update(np.ascontiguousarray(mesh.faces, np.int64).tobytes())
+        self._key = h.hexdigest()
 
     def __hash__(self) -> int:
-        return self._key
+        return hash(self._key)
 
     def __eq__(self, other) -> bool:
         return isinstance(other, _MeshKey) and other._key == self._key
