@@ -6,7 +6,7 @@ import pytest
 
 from percept.geometry.camera import Intrinsics
 from percept.perception.blob import BlobDetector
-from percept.perception.contact_model import INVALID
+from percept.perception.contact_model import INVALID, ContactModel
 from percept.perception.particle_filter import (
     FilterParams,
     ParticleFilter,
@@ -201,3 +201,44 @@ def test_blob_detector_finds_a_dark_disc_and_reports_none_without_one():
     uv = BlobDetector().detect(img)
     assert uv is not None and np.allclose(uv, (400.5, 150.5), atol=1.0)
     assert BlobDetector().detect(np.full((480, 640, 3), 200, np.uint8)) is None
+
+
+def test_sim_wrist_reading_and_virtual_wrench_agree_on_a_top_contact():
+    """End to end with the world: the peg held 30 mm off the hole axis pressed with 10 N
+    on the block's top face. The wrist reading turned into the peg-frame contact wrench is
+    +z in O, like the virtual wrench of a slightly deeper peg (the model needs virtual
+    penetration to produce force; the simulated contact has almost none)."""
+    from percept.geometry.se3 import inv_pose
+    from percept.sim.env import Command, EnvConfig, InsertionEnv
+    from percept.sim.scene import SceneConfig
+
+    env = InsertionEnv(EnvConfig(scene=SceneConfig(part="round_peg_round_hole", cameras=[])))
+    try:
+        obs = env.reset(0)
+        part = env.part
+        T_EO = inv_pose(part.grasp.T_OG)  # the nominal grasp: what a controller knows
+        com_O = part.obj.visuals[0].mesh.center_mass
+        free = contact_wrench_in_peg(obs.wrench, obs.T_BE, T_EO, part.obj.mass, com_O)
+        assert np.all(np.abs(free[:3]) < 0.05) and np.all(np.abs(free[3:]) < 0.01)
+        T = obs.T_BE.copy()
+        T[0, 3] += 0.03
+        for _ in range(10):
+            obs = env.step(Command(T.copy(), 0.0))
+        gap = (inv_pose(env.info().T_BH) @ env.info().T_BO)[2, 3]
+        target = T[2, 3] - gap - 10.0 / env.cfg.scene.impedance.K_t[2]
+        while T[2, 3] > target + 1e-9:
+            T[2, 3] = max(T[2, 3] - 0.0005, target)
+            obs = env.step(Command(T.copy(), 0.0))
+        for _ in range(10):
+            obs = env.step(Command(T.copy(), 0.0))
+        info = env.info()
+        w = contact_wrench_in_peg(obs.wrench, obs.T_BE, T_EO, part.obj.mass, com_O)
+        assert w[2] == pytest.approx(info.object_contact_force, rel=0.05) and w[2] > 5.0
+        assert np.linalg.norm(w[:2]) < 0.05 * w[2]
+        model = ContactModel.from_part(part)
+        T_BO = obs.T_BE @ T_EO
+        T_BO[2, 3] -= 0.5e-3
+        virt = model.evaluate(T_BO, info.T_BH[:3, 3][None], info.T_BH[:3, :3]).wrench[0]
+        assert virt[2] > 0 and virt[:3] @ w[:3] / np.linalg.norm(virt[:3]) / np.linalg.norm(w[:3]) > 0.99
+    finally:
+        env.close()
