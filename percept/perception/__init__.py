@@ -10,4 +10,13 @@ Model-based 6-DoF tracking (Insert-One's ICG-style tracker), from the part's mes
   part lying on the table;
 * :mod:`percept.perception.tracker_testing`: rendered scenes with ground truth for tests
   and ``benchmarks/tracker.py``.
+
+The DLR visual-tactile particle filter (moving hole):
+
+* :mod:`percept.perception.contact_model`: the voxelmap-pointshell virtual contact model
+  (signed-distance voxel map of the receptacle, point shell of the peg, penalty wrench,
+  contact classes), vectorised over all hole candidates;
+* :mod:`percept.perception.particle_filter`: constant-velocity + bridge-test propagation,
+  tactile / visual log-likelihoods, systematic resampling;
+* :mod:`percept.perception.blob`: the OpenCV blob detector behind the visual likelihood.
 """
