@@ -1,0 +1,17 @@
+# Lightning Trainer on one GPU (percept/models/training/config.py, TrainerConfig); null = that default.
+accelerator: gpu
+devices: 1
+strategy: auto
+num_nodes: null
+precision: null      # 32-true: sub-millimetre pose offsets want full precision; 16-mixed is faster
+max_epochs: null
+max_time: null        # "DD:HH:MM:SS"
+limit_train_batches: null
+limit_val_batches: null
+limit_test_batches: null
+log_every_n_steps: null
+threads: null         # torch CPU threads (null: torch's default)
+progress_bar: null
+logger: null          # csv | tensorboard | auto (csv, + tensorboard when installed)
+gradient_clip_val: null
+deterministic: null

@@ -1,0 +1,220 @@
+"""Training data: splits by source image, photometric augmentation, resizing, Lightning data modules.
+
+Splits. Every sample of ring_seg and obb_keypoints is its own rendered scene, so splitting
+sample indices splits source images. pose_pairs pairs are formed at load time from images of
+one group; :class:`PairSplit` pairs only images of one split, so no image of the test split is
+ever seen (as A or B) in training. :func:`split_indices` is the one permutation all three use.
+
+Augmentation (:func:`color_jitter`): brightness, contrast and saturation factors drawn per
+image; it moves no pixel, so masks, boxes, keypoints and poses stay exact. For M_ei pairs the
+OBB mask is applied again after jittering (contrast would otherwise lift the black outside).
+
+Resizing (:func:`resize_sample`): to ``image_size`` (H, W) by bilinear interpolation (masks
+nearest); pixel labels (corners, keypoints) are scaled with it.
+"""
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import lightning.pytorch as pl
+import numpy as np
+import torch
+from torch.nn import functional as F
+from torch.utils.data import DataLoader, Dataset, RandomSampler, Subset
+
+from percept.data.datasets import ObbKeypointDataset, PosePairDataset, RingSegDataset
+from percept.data.format import load_meta
+from percept.models.training.config import AugmentConfig, DataConfig
+
+DATASETS = {"ring_seg": RingSegDataset, "obb_keypoints": ObbKeypointDataset, "pose_pairs": PosePairDataset}
+SPLITS = ("train", "val", "test")
+
+
+def dataset_checksum(root: str | Path) -> str:
+    """sha256 of the dataset's meta.json (it records every shard's sha256, so it names the data)."""
+    return hashlib.sha256((Path(root) / "meta.json").read_bytes()).hexdigest()
+
+
+def dataset_info(root: str | Path) -> dict:
+    """kind, camera_preset, image_size (H, W), checksum and the meta of a dataset folder."""
+    meta = load_meta(Path(root))
+    k = meta["intrinsics"]
+    return {"kind": meta["kind"], "camera_preset": meta["camera"].get("preset") or meta["camera"].get("name", ""),
+            "image_size": (int(k["height"]), int(k["width"])), "checksum": dataset_checksum(root), "meta": meta}
+
+
+def split_indices(n: int, val_fraction: float, test_fraction: float, seed: int) -> dict[str, np.ndarray]:
+    """A seeded permutation of range(n) cut into train / val / test (sorted index arrays).
+    A non-zero fraction gets at least one item when n >= 3, so tiny datasets test every path."""
+    perm = np.random.default_rng(seed).permutation(n)
+    n_val, n_test = (int(round(f * n)) for f in (val_fraction, test_fraction))
+    if n >= 3:
+        n_val = max(n_val, 1 if val_fraction > 0 else 0)
+        n_test = max(n_test, 1 if test_fraction > 0 else 0)
+    n_train = n - n_val - n_test
+    if n_train < 1:
+        raise ValueError(f"{n} source images leave none for training (val {n_val}, test {n_test})")
+    return {"train": np.sort(perm[:n_train]), "val": np.sort(perm[n_train:n_train + n_val]),
+            "test": np.sort(perm[n_train + n_val:])}
+
+
+class PairSplit(PosePairDataset):
+    """A :class:`PosePairDataset` whose pairs use only the images ``images`` (sample indices)."""
+
+    def __init__(self, root: str | Path, images: np.ndarray, **kw):
+        super().__init__(root, **kw)
+        keep = np.asarray(images, np.int64)
+        groups = [(key, g[np.isin(g, keep)]) for key, g in zip(self.group_keys, self.groups)]
+        groups = [(key, g) for key, g in groups if len(g)]
+        self.group_keys = [key for key, _ in groups]
+        self.groups = [g for _, g in groups]
+        self._starts = np.concatenate([[0], np.cumsum([len(g) ** 2 for g in self.groups])]).astype(np.int64)
+
+
+def eval_pairs(ds: PosePairDataset, n: int, seed) -> Dataset:
+    """The pairs of ``ds`` with A != B (an image against itself is a trivial zero; kept only
+    when there is nothing else), at most ``n`` of them (seeded; 0 = all), in index order."""
+    idx = np.array([p for p in range(len(ds)) if len(set(ds.pair(p))) == 2], np.int64)
+    if not len(idx):
+        idx = np.arange(len(ds))
+    if n and len(idx) > n:
+        idx = np.sort(np.random.default_rng(seed).choice(idx, n, replace=False))
+    return Subset(ds, idx.tolist())
+
+
+# -- augmentation and resizing ----------------------------------------------------------------
+
+def _gray(img: torch.Tensor) -> torch.Tensor:
+    return (0.299 * img[0] + 0.587 * img[1] + 0.114 * img[2])[None]
+
+
+def color_jitter(img: torch.Tensor, cfg: AugmentConfig, g: torch.Generator | None = None) -> torch.Tensor:
+    """(3, H, W) in [0, 1] -> jittered copy: brightness (scale), contrast (blend with the mean
+    grey), saturation (blend with the grey image), each factor in [1 - x, 1 + x], random order
+    not needed at these sizes; clipped to [0, 1]."""
+    def factor(x: float) -> float:
+        return 1.0 + (2 * float(torch.rand((), generator=g)) - 1) * x
+
+    out = img * factor(cfg.brightness)
+    m = _gray(out).mean()
+    out = m + (out - m) * factor(cfg.contrast)
+    gray = _gray(out)
+    out = gray + (out - gray) * factor(cfg.saturation)
+    return out.clamp_(0, 1)
+
+
+def _resize(x: torch.Tensor, size: tuple[int, int], nearest: bool = False) -> torch.Tensor:
+    if tuple(x.shape[-2:]) == tuple(size):
+        return x
+    mode = "nearest" if nearest else "bilinear"
+    kw = {} if nearest else {"align_corners": False, "antialias": True}
+    return F.interpolate(x[None], size=size, mode=mode, **kw)[0]
+
+
+def resize_sample(s: dict, size: tuple[int, int]) -> dict:
+    """Resize the images / masks of one sample to ``size`` (H, W); scale pixel labels."""
+    keys = [k for k in ("image", "image_a", "image_b") if k in s]
+    h0, w0 = s[keys[0]].shape[-2:]
+    if (h0, w0) == tuple(size):
+        return s
+    for k in keys:
+        s[k] = _resize(s[k], size)
+    for k in ("mask", "mask_a", "mask_b", "depth"):
+        if k in s:
+            s[k] = _resize(s[k], size, nearest=True)
+    scale = torch.tensor([size[1] / w0, size[0] / h0])
+    for k in ("corners", "keypoints"):
+        if k in s:
+            s[k] = s[k] * scale
+    return s
+
+
+class Prepared(Dataset):
+    """A dataset (or subset) with resizing and, for training, augmentation applied per item.
+    Only tensor entries the training needs are passed on (collation stays cheap)."""
+
+    def __init__(self, base: Dataset, size: tuple[int, int], augment: AugmentConfig | None, masked: bool = True):
+        self.base, self.size, self.augment, self.masked = base, size, augment, masked
+
+    def __len__(self) -> int:
+        return len(self.base)
+
+    def __getitem__(self, i: int) -> dict:
+        s = resize_sample(dict(self.base[i]), self.size)
+        if self.augment is not None and self.augment.enabled:
+            for k, mk in (("image", None), ("image_a", "mask_a"), ("image_b", "mask_b")):
+                if k in s:
+                    s[k] = color_jitter(s[k], self.augment)
+                    if mk is not None and self.masked:
+                        s[k] = s[k] * s[mk]
+        s.pop("depth", None)  # RGB models; depth (RGB-D) is not wired into training yet
+        return {k: v for k, v in s.items() if isinstance(v, torch.Tensor)}
+
+
+def round_size(size: tuple[int, int], multiple: int) -> tuple[int, int]:
+    """(H, W) rounded to the nearest multiple (at least one multiple)."""
+    return tuple(max(multiple, int(round(v / multiple)) * multiple) for v in size)
+
+
+class PerceptDataModule(pl.LightningDataModule):
+    """Train / val / test loaders over one dataset folder, split by source image.
+
+    kind: the dataset kind the model needs (a dataset of another kind is refused).
+    size: the network input (H, W). For pose_pairs, training draws ``pairs_per_epoch``
+    random pairs each epoch; val / test use ``eval_pairs`` fixed random pairs."""
+
+    def __init__(self, cfg: DataConfig, kind: str, size: tuple[int, int]):
+        super().__init__()
+        self.cfg, self.kind, self.size = cfg, kind, tuple(size)
+        self.info = dataset_info(cfg.root)
+        if self.info["kind"] != kind:
+            raise ValueError(f"{cfg.root}: a {self.info['kind']!r} dataset, this model trains on {kind!r}")
+        self.sets: dict[str, Dataset] = {}
+
+    def setup(self, stage: str | None = None) -> None:
+        if self.sets:
+            return
+        cfg = self.cfg
+        n_img = int(self.info["meta"]["counts"]["samples"])
+        self.split = split_indices(n_img, cfg.val_fraction, cfg.test_fraction, cfg.split_seed)
+        for name in SPLITS:
+            aug = cfg.augment if name == "train" else None
+            if self.kind == "pose_pairs":
+                base = PairSplit(cfg.root, self.split[name], apply_mask=cfg.masked, by_group=cfg.by_group)
+                if name != "train":
+                    base = eval_pairs(base, cfg.eval_pairs, [cfg.split_seed, SPLITS.index(name)])
+            else:
+                base = Subset(DATASETS[self.kind](cfg.root), self.split[name].tolist())
+            self.sets[name] = Prepared(base, self.size, aug, cfg.masked)
+
+    def _loader(self, name: str, shuffle: bool) -> DataLoader:
+        ds = self.sets[name]
+        kw = {"batch_size": self.cfg.batch_size, "num_workers": self.cfg.num_workers,
+              "persistent_workers": self.cfg.num_workers > 0}
+        if shuffle and self.kind == "pose_pairs":
+            n = min(self.cfg.pairs_per_epoch, len(ds))
+            return DataLoader(ds, sampler=RandomSampler(ds, num_samples=n), **kw)
+        return DataLoader(ds, shuffle=shuffle, **kw)
+
+    def train_dataloader(self) -> DataLoader:
+        return self._loader("train", True)
+
+    def val_dataloader(self) -> DataLoader:
+        return self._loader("val", False)
+
+    def test_dataloader(self) -> DataLoader:
+        return self._loader("test", False)
+
+
+def pair_images(ds: Dataset) -> set[int]:
+    """All sample indices used (as A or B) by the pairs of a PairSplit / Subset / Prepared."""
+    while isinstance(ds, Prepared):
+        ds = ds.base
+    idx = range(len(ds))
+    if isinstance(ds, Subset):
+        ds, idx = ds.dataset, ds.indices
+    out: set[int] = set()
+    for p in idx:
+        out.update(ds.pair(int(p)))
+    return out
