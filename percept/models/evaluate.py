@@ -1,0 +1,151 @@
+"""Evaluate a percept checkpoint on any dataset of its kind.
+
+    python -m percept.models.evaluate ckpt=outputs/train/unet_ring/model.pt data=datasets/ring_seg_shifted
+    python -m percept.models.evaluate ckpt=.../model.pt data=datasets/pose_pairs_near max_pairs=4000 json=near.json
+    python -m percept.models.evaluate ckpt=.../model.pt data=datasets/pose_pairs split=test
+
+Keys: ckpt, data (required); split (all | train | val | test; default all -- a split other
+than all needs the checkpoint's own training dataset, recognised by its checksum, and cuts
+it exactly as training did); batch_size (16); max_pairs (pose_pairs: seeded random pairs
+with A != B, 0 = all; default 2000); json (also write the metrics there). Unknown keys are
+errors naming them.
+
+The metrics (:mod:`percept.models.training.metrics`): unet -- iou, dice; obb_keypoint --
+detection_rate (right class), obb_iou, angle_err_deg_median / _p95, kp_err_px_median / _p95
+(dataset pixels); siamese -- median |error| per axis (mm) and roll / pitch / yaw (deg) in the
+bottleneck frame E*, over the whole range (``all_*``) and near the bottleneck (``near_*``:
+true offset within +-1 mm / +-1 deg), with (``*_distr_*``) and without (``*_clean_*``)
+distractors, each beside the predict-zero baseline (``*_zero_*``); printed as the seed's
+Table 3. Images of another camera preset or size than the checkpoint's are refused.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader, Subset
+
+from percept.models.checkpoint import CheckpointError, load_model
+from percept.models.training import metrics as M
+from percept.models.training.config import DATA_KIND, OptimConfig
+from percept.models.training.data import (DATASETS, PairSplit, Prepared, dataset_info, eval_pairs,
+                                          split_indices)
+from percept.models.training.modules import MODULES
+from percept.strict import ConfigError
+
+KEYS = {"ckpt": str, "data": str, "split": str, "batch_size": int, "max_pairs": int, "json": str}
+
+
+def _dataset(model, info: dict, root: str, split: str, max_pairs: int):
+    meta = model.meta
+    kind = DATA_KIND[model.kind]
+    n_img = int(info["meta"]["counts"]["samples"])
+    if split == "all":
+        images = np.arange(n_img)
+    else:
+        if info["checksum"] != meta.dataset_checksum:
+            raise ValueError(f"split={split} needs the checkpoint's training dataset; {root} has another checksum "
+                             f"(use split=all on other datasets)")
+        sp = meta.extra.get("split") or {}
+        images = split_indices(n_img, sp.get("val_fraction", 0.1), sp.get("test_fraction", 0.1),
+                               sp.get("split_seed", 0))[split]
+    size = tuple(meta.extra.get("network_input_size") or meta.input_size)
+    masked = meta.extra.get("masked")
+    masked = True if masked is None else bool(masked)
+    if kind == "pose_pairs":
+        base = eval_pairs(PairSplit(root, images, apply_mask=masked), max_pairs, [0, 7])
+    else:
+        base = Subset(DATASETS[kind](root), images.tolist())
+    return Prepared(base, size, None, masked), size
+
+
+def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "all", batch_size: int = 16,
+                        max_pairs: int = 2000) -> dict[str, float]:
+    """Metrics of the checkpoint ``path`` on the dataset ``data_root`` (see the module docstring).
+    Raises CheckpointError (bad file) or ValueError (a dataset of another kind, preset or size)."""
+    if split not in ("all", "train", "val", "test"):
+        raise ValueError(f"split must be all, train, val or test, got {split!r}")
+    model = load_model(path)
+    meta, root = model.meta, str(data_root)
+    info = dataset_info(root)
+    want = DATA_KIND[model.kind]
+    if info["kind"] != want:
+        raise ValueError(f"{root}: a {info['kind']!r} dataset; the {model.kind!r} model of {path} needs {want!r}")
+    if info["camera_preset"] != meta.camera_preset:
+        raise ValueError(f"{root}: images of camera preset {info['camera_preset']!r}; {path} was trained on "
+                         f"{meta.camera_preset!r}")
+    if tuple(info["image_size"]) != tuple(meta.input_size):
+        raise ValueError(f"{root}: images of {info['image_size'][0]}x{info['image_size'][1]} px (HxW); {path} takes "
+                         f"{meta.input_size[0]}x{meta.input_size[1]}")
+    ds, size = _dataset(model, info, root, split, max_pairs)
+    cls = MODULES[model.kind]
+    if model.kind == "obb_keypoint":
+        (h0, w0), (h, w) = info["image_size"], size
+        module = cls(model, OptimConfig(), 1, scale=(w0 / w, h0 / h))
+    elif model.kind == "siamese":
+        from percept.data.readers import DatasetReader
+
+        T_star = np.array([c["T_HE_bottleneck"] for c in info["meta"]["classes"]])
+        groups = DatasetReader(root, kind="pose_pairs").column("distractor_group").astype(bool)
+        module = cls(model, OptimConfig(), 1, T_star, groups)
+    else:
+        module = cls(model, OptimConfig(), 1)
+    records, losses = [], []
+    with torch.inference_mode():
+        for batch in DataLoader(ds, batch_size=batch_size):
+            loss, rec = module.step(batch, True)
+            records.append(rec)
+            losses.append(float(loss) * len(next(iter(batch.values()))))
+    out = module.summarise(M.concat_records(records))
+    out["loss"] = float(np.sum(losses) / len(ds))
+    return out
+
+
+def format_metrics(kind: str, m: dict, title: str = "") -> str:
+    """A readable block: the Table 3 layout for Siamese, ``name value`` lines otherwise."""
+    if kind == "siamese":
+        return M.pose_table(m, title)
+    lines = [title] if title else []
+    lines += [f"  {k:<24}{v:.4f}" for k, v in m.items()]
+    return "\n".join(lines)
+
+
+def parse_args(argv: list[str]) -> dict:
+    """``key=value`` tokens -> a dict (unknown or malformed keys raise ConfigError naming them)."""
+    out: dict = {"split": "all", "batch_size": 16, "max_pairs": 2000, "json": None}
+    for tok in argv:
+        key, sep, val = tok.partition("=")
+        key = key.lstrip("-")
+        if not sep:
+            raise ConfigError(f"argument {tok!r} is not key=value; keys: {sorted(KEYS)}")
+        if key not in KEYS:
+            raise ConfigError(f"unknown key {key!r}; valid keys: {sorted(KEYS)}")
+        try:
+            out[key] = KEYS[key](val)
+        except ValueError:
+            raise ConfigError(f"{key} must be {KEYS[key].__name__}, got {val!r}") from None
+    missing = [k for k in ("ckpt", "data") if k not in out]
+    if missing:
+        raise ConfigError(f"missing key(s) {missing}: python -m percept.models.evaluate ckpt=<model.pt> data=<dataset>")
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = parse_args(sys.argv[1:] if argv is None else argv)
+        m = evaluate_checkpoint(args["ckpt"], args["data"], args["split"], args["batch_size"], args["max_pairs"])
+        kind = load_model(args["ckpt"]).kind
+    except (ConfigError, CheckpointError, ValueError) as exc:
+        print(f"evaluate: error: {exc}", file=sys.stderr)
+        return 1
+    print(format_metrics(kind, m, f"{args['ckpt']} on {args['data']} (split {args['split']})"))
+    if args["json"]:
+        Path(args["json"]).write_text(json.dumps(m, indent=1, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
