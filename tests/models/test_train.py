@@ -151,3 +151,8 @@ def test_dataset_of_another_kind_is_refused(roots, tmp_path):
     cfg = config("unet_ring", roots["pose_pairs"], tmp_path / "x")
     with pytest.raises(ValueError, match="pose_pairs"):
         train(cfg)
+
+
+def test_training_without_a_validation_split_keeps_the_last_weights(roots, tmp_path):
+    res = train(config("unet_ring", roots["ring_seg"], tmp_path / "noval", "data.val_fraction=0"))
+    assert res.global_step == 2 and load_model(res.checkpoint).kind == "unet"

@@ -75,7 +75,9 @@ class PairSplit(PosePairDataset):
 def eval_pairs(ds: PosePairDataset, n: int, seed) -> Dataset:
     """The pairs of ``ds`` with A != B (an image against itself is a trivial zero; kept only
     when there is nothing else), at most ``n`` of them (seeded; 0 = all), in index order."""
-    idx = np.array([p for p in range(len(ds)) if len(set(ds.pair(p))) == 2], np.int64)
+    # pair r of a group of N images is (r // N, r % N): the diagonal r = k (N + 1) is A == B
+    idx = np.concatenate([np.array([], np.int64)] + [
+        s + np.flatnonzero(np.arange(len(g) ** 2) % (len(g) + 1) != 0) for s, g in zip(ds._starts[:-1], ds.groups)])
     if not len(idx):
         idx = np.arange(len(ds))
     if n and len(idx) > n:

@@ -105,7 +105,8 @@ class DetModule(_Base):
 
     def step(self, batch, with_records):
         out = self.net(batch["image"])
-        targets = self.net.encode_targets({k: batch[k] for k in ("class_id", "corners", "keypoints", "keypoints_vis")},
+        # targets are built on the CPU (small loops over objects), then moved to the batch's device
+        targets = self.net.encode_targets({k: batch[k].cpu() for k in ("class_id", "corners", "keypoints", "keypoints_vis")},
                                           tuple(batch["image"].shape[-2:]))
         targets = {k: v.to(batch["image"].device) for k, v in targets.items()}
         loss, _ = self.net.loss(out, targets)

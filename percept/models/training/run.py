@@ -112,7 +112,7 @@ def resume_point(cfg: TrainConfig, out: Path) -> Path | None:
     return last if last.is_file() else None
 
 
-def make_trainer(cfg: TrainConfig, out: Path, monitor: str, mode: str) -> pl.Trainer:
+def make_trainer(cfg: TrainConfig, out: Path, monitor: str | None, mode: str) -> pl.Trainer:
     from lightning.pytorch.callbacks import ModelCheckpoint, TQDMProgressBar
 
     t = cfg.trainer
@@ -142,7 +142,9 @@ def train(cfg: TrainConfig) -> TrainResult:
     module = build_module(cfg, dm)
     resumed = resume_point(cfg, out)
     (out / "config.yaml").write_text(yaml.safe_dump(train_config_to_dict(cfg), sort_keys=False))
-    trainer = make_trainer(cfg, out, module.monitor, module.mode)
+    # without a validation split there is nothing to rank epochs by: the best is the last
+    has_val = cfg.data.val_fraction > 0 and cfg.trainer.limit_val_batches != 0
+    trainer = make_trainer(cfg, out, module.monitor if has_val else None, module.mode)
     trainer.fit(module, datamodule=dm, ckpt_path=str(resumed) if resumed else None)
     best = trainer.checkpoint_callback.best_model_path if trainer.checkpoint_callback else ""
     trainer.test(module, datamodule=dm, ckpt_path=best or None, verbose=False)
