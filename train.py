@@ -34,9 +34,8 @@ def main(cfg: DictConfig) -> None:
         print("train.py: error: data.root is required (the dataset folder, e.g. data.root=datasets/ring_seg)", file=sys.stderr)
         sys.exit(1)
     plain = to_plain(cfg)
-    for key in ("out",):
-        if plain.get(key) is not None:
-            plain[key] = hydra.utils.to_absolute_path(plain[key])
+    if plain.get("out") is not None:
+        plain["out"] = hydra.utils.to_absolute_path(plain["out"])
     if plain.get("data", {}).get("root"):
         plain["data"]["root"] = hydra.utils.to_absolute_path(plain["data"]["root"])
     plain["command"] = shlex.join(["python", "train.py", *sys.argv[1:]])

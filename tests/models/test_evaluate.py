@@ -132,3 +132,31 @@ def test_pose_metrics_exact_prediction_and_zero_baseline():
                           torch.tensor([True, False]))
     z = M.summarise_pose(zero)
     assert z["all_all_tx_mm"] == pytest.approx(s["all_all_zero_tx_mm"], abs=1e-4)
+
+
+@pytest.mark.parametrize("name, kind", [("pose_pairs_near", "pose_pairs"), ("pose_pairs_shifted", "pose_pairs"),
+                                        ("obb_keypoints_shifted", "obb_keypoints"), ("ring_seg_shifted", "ring_seg")])
+def test_evaluation_dataset_configs_compose(name, kind):
+    """The near-bottleneck and shifted dataset configs build strict generate configs of their kind,
+    with their ranges outside (near: inside) the training config's."""
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from percept.data.config import generate_config_from_dict
+
+    configs = Path(__file__).resolve().parents[2] / "configs"
+    with initialize_config_dir(config_dir=str(configs), version_base="1.3"):
+        cfg = OmegaConf.to_container(compose("generate", overrides=[f"dataset={name}", "n=10"]), resolve=True)
+        train = OmegaConf.to_container(compose("generate", overrides=[f"dataset={kind}", "n=10"]), resolve=True)
+    cfg.pop("hydra", None)
+    train.pop("hydra", None)
+    g, t = generate_config_from_dict(cfg), generate_config_from_dict(train)
+    assert g.kind == kind and g.out == f"datasets/{name}"
+    if name.endswith("_near"):
+        assert max(g.dataset.trans_range) <= 0.0005 and max(g.dataset.rot_range_deg) <= 0.5
+        assert g.dataset.camera == t.dataset.camera  # same images as training, so the model accepts them
+    else:
+        assert g.dataset.appearance.color_jitter > t.dataset.appearance.color_jitter
+        assert g.dataset.backgrounds > t.dataset.backgrounds and g.dataset.distractors[0] > t.dataset.distractors[0]

@@ -156,3 +156,21 @@ def test_dataset_of_another_kind_is_refused(roots, tmp_path):
 def test_training_without_a_validation_split_keeps_the_last_weights(roots, tmp_path):
     res = train(config("unet_ring", roots["ring_seg"], tmp_path / "noval", "data.val_fraction=0"))
     assert res.global_step == 2 and load_model(res.checkpoint).kind == "unet"
+
+
+def test_train_py_entry_point(roots, tmp_path):
+    """The user's way in: python train.py experiment=... data.root=... (a subprocess; the
+    unknown-key path of the same composition is tested in-process above)."""
+    import os
+    import subprocess
+    import sys
+
+    repo = CONFIGS.parent
+    env = {**os.environ, "PYTHONPATH": str(repo), "OMP_NUM_THREADS": "1"}
+    base = [sys.executable, str(repo / "train.py"), "experiment=unet_ring", f"data.root={roots['ring_seg']}",
+            f"out={tmp_path / 'run'}", "trainer.max_epochs=1", "trainer.limit_train_batches=1", "trainer.threads=1",
+            "trainer.progress_bar=false", "model.base_channels=2", f"hydra.run.dir={tmp_path / 'hydra'}"]
+    done = subprocess.run(base, capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    model = load_model(tmp_path / "run" / "model.pt")
+    assert model.meta.training_command.startswith("python train.py experiment=unet_ring data.root=")

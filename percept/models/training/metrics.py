@@ -84,7 +84,7 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
     dets = model.decode(outputs)
     s = np.array(scale, np.float64)
     found, right, iou, ang = [], [], [], []
-    kp_err, kp_img = [], []
+    kp_err = []
     for b, det in enumerate(dets):
         corners = batch["corners"][b].cpu().numpy().astype(np.float64) * s
         kps = batch["keypoints"][b].cpu().numpy().astype(np.float64) * s
@@ -103,7 +103,6 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
         ang.append(abs((d + 180.0) % 360.0 - 180.0))
         for j in np.flatnonzero(vis >= 1):
             kp_err.append(float(np.linalg.norm(pk[j] - kps[j])))
-            kp_img.append(b)
     return {"found": np.array(found), "right_class": np.array(right), "obb_iou": np.array(iou),
             "angle_err_deg": np.array(ang), "kp_err_px": np.array(kp_err, np.float64)}
 
