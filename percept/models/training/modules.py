@@ -4,6 +4,10 @@ Each wraps ``self.net`` (the registered model; it alone goes into the percept ch
 computes the model's own loss, logs ``train/loss`` per step and ``val/loss`` plus the
 kind's validation metrics (:mod:`percept.models.training.metrics`) per epoch, and collects
 test metrics in ``self.test_metrics``. Optimiser: AdamW, optional cosine schedule.
+
+Under DDP each process summarises the records of its own share of the val / test batches and
+the logged values are averaged over processes (``sync_dist``): means are exact, medians are
+the mean of per-process medians. ``python -m percept.models.evaluate`` gives exact figures.
 """
 from __future__ import annotations
 
