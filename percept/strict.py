@@ -54,6 +54,18 @@ def _convert(hint: Any, val: Any, path: str) -> Any:
     return val
 
 
+def _over_default(default: Any, values: Mapping) -> Mapping:
+    """A partial mapping for a field whose default is a dataclass instance: the given keys
+    over that instance's values, so ``appearance: {lighting: false}`` keeps the other
+    appearance defaults of *this* field (which may differ from the class defaults). Classes
+    whose fields are partly derived in ``__post_init__`` opt out with
+    ``__config_merge__ = False`` and are built from the given keys alone."""
+    if not dataclasses.is_dataclass(default) or not getattr(type(default), "__config_merge__", True):
+        return values
+    base = {f.name: getattr(default, f.name) for f in dataclasses.fields(default) if f.init}
+    return {**base, **values}
+
+
 def check_keys(values: Mapping, valid: set | list, where: str) -> None:
     """Raise :class:`ConfigError` naming every key of ``values`` not in ``valid``."""
     unknown = sorted(set(values) - set(valid))
@@ -68,7 +80,12 @@ def from_dict(cls: type, values: Mapping[str, Any] | None, where: str = "") -> A
     where = where or cls.__name__
     check_keys(values, names, where)
     hints = typing.get_type_hints(cls)
-    kwargs = {k: _convert(hints.get(k), v, f"{where}.{k}") for k, v in values.items()}
+    defaults = {f.name: f.default_factory for f in dataclasses.fields(cls) if f.default_factory is not dataclasses.MISSING}
+    kwargs = {}
+    for k, v in values.items():
+        if k in defaults and isinstance(v, Mapping):
+            v = _over_default(defaults[k](), v)
+        kwargs[k] = _convert(hints.get(k), v, f"{where}.{k}")
     try:
         return cls(**kwargs)
     except (TypeError, ValueError) as exc:

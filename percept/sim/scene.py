@@ -60,6 +60,10 @@ class CameraSpec:
     ValueError: unknown camera preset 'd436'; valid presets: d435_wrist, front, yan_gocator
     """
 
+    # Its size and field of view are derived from preset and scale: a partial config
+    # builds a camera from its own keys, never merged over a default camera's derived values.
+    __config_merge__ = False
+
     name: str = ""
     mount: str | None = None
     pos: tuple[float, float, float] | None = None

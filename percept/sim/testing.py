@@ -6,6 +6,11 @@
 """
 from __future__ import annotations
 
+#: One part of each contact family (box-box pegs, a keyed D-sub, a round keyed ring with
+#: cylinders): the per-part physics tests run these by default and the whole library under
+#: ``-m slow`` (``make test-all``; CI runs both).
+CORE_PARTS = ("square_peg_square_hole", "dsub_a3", "ring_connector")
+
 from dataclasses import dataclass
 
 import numpy as np

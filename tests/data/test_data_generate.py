@@ -142,6 +142,7 @@ def test_hydra_configs_compose_into_generate_configs(name):
     assert gcfg.kind == name and gcfg.n == 10 and gcfg.out == f"datasets/{name}"
 
 
+@pytest.mark.slow  # subprocess / multi-process; runs in make test-all and CI
 def test_entry_point_generates_and_resumes(tmp_path):
     out = tmp_path / "cli"
     cmd = [sys.executable, "generate.py", "dataset=pose_pairs", "n=4", "shard_size=2", f"out={out}",

@@ -4,6 +4,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from percept.sim.testing import CORE_PARTS
+
 import percept.eval.testing  # noqa: F401  (registers faulty / spy)
 from percept.control import TaskKnowledge, controller_class, controller_names, make_controller, register_controller
 from percept.eval.catalog import Catalog
@@ -86,7 +88,7 @@ def test_non_oracle_controllers_only_receive_observations(monkeypatch):
     assert all(t == (Observation,) for m, t in SpyController.seen if m != "__init__")
 
 
-@pytest.mark.parametrize("part", part_names())
+@pytest.mark.parametrize("part", [n if n in CORE_PARTS else pytest.param(n, marks=pytest.mark.slow) for n in part_names()])
 def test_oracle_seats_every_part_pair(part):
     cat = Catalog()
     rec = run_episode(EpisodeJob(cat.task(part), cat.controller("oracle"), cat.perturb("none"), 0, 7, "fp"))

@@ -100,6 +100,7 @@ def test_divergence_and_limits_become_failure_reasons(monkeypatch):
     assert rec["failure"].startswith("setup failed: PartError")
 
 
+@pytest.mark.slow  # subprocess / multi-process; runs in make test-all and CI
 def test_shards_merge_into_one_summary(tmp_path):
     base = {"suite": "smoke", "jobs": 1, "videos": 0, "progress": False}
     full = evaluate({**base, "out": str(tmp_path / "full")})

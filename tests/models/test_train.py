@@ -158,6 +158,7 @@ def test_training_without_a_validation_split_keeps_the_last_weights(roots, tmp_p
     assert res.global_step == 2 and load_model(res.checkpoint).kind == "unet"
 
 
+@pytest.mark.slow  # subprocess / multi-process; runs in make test-all and CI
 def test_train_py_entry_point(roots, tmp_path):
     """The user's way in: python train.py experiment=... data.root=... (a subprocess; the
     unknown-key path of the same composition is tested in-process above)."""

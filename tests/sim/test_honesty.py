@@ -18,13 +18,12 @@ from percept.sim.parts import make_part, part_names
 from percept.sim.parts.shapes import points_in_boxes
 from percept.sim.scene import SceneConfig
 from percept.sim.success import FIT_TOL, RATED_PENETRATION, is_seated, penetration_limit
-from percept.sim.testing import press_down
+from percept.sim.testing import CORE_PARTS, press_down
 
 PARTS = part_names()
 # One part of each family runs in the default suite; the whole library runs with -m slow
 # (make test-all, and CI runs both).
-CORE = {"square_peg_square_hole", "dsub_a3", "nema_1_15", "ring_connector", "spur_gear_shaft"}
-EVERY_PART = [n if n in CORE else pytest.param(n, marks=pytest.mark.slow) for n in PARTS]
+EVERY_PART = [n if n in CORE_PARTS else pytest.param(n, marks=pytest.mark.slow) for n in PARTS]
 FAR = 0.1  # m: set-point this far below the seated pose; the guard (max_force) sets the force
 
 
@@ -158,7 +157,8 @@ def test_whole_top_face_collides(name, parts):
         assert not cover[hole].any(), f"{name}: collision inside the opening at z={z}"
 
 
-@pytest.mark.parametrize("name", ["nema_1_15", "dsub_a1", "amp15", "ring_connector", "spur_gear_shaft", "user_mesh"])
+@pytest.mark.parametrize("name", ["nema_1_15", "dsub_a1", "ring_connector"]
+                         + [pytest.param(n, marks=pytest.mark.slow) for n in ("amp15", "spur_gear_shaft", "user_mesh")])
 @pytest.mark.parametrize("offset_mm", [5.0, pytest.param(15.0, marks=pytest.mark.slow)])
 def test_pressed_beside_the_opening_stays_on_top(name, offset_mm, parts):
     part = parts[name]

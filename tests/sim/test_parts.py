@@ -13,6 +13,7 @@ import trimesh
 
 from percept.sim.env import Command, EnvConfig, InsertionEnv
 from percept.sim.parts import CLASS_IDS, PartError, make_part, part_names
+from percept.sim.testing import CORE_PARTS
 from percept.sim.parts import decompose
 from percept.sim.parts.shapes import outline_wall_staves, points_in_boxes
 from percept.sim.scene import SceneConfig, build_scene
@@ -59,7 +60,7 @@ def test_part_is_complete_and_compiles(name, parts):
     assert scene.model.ngeom > 0
 
 
-@pytest.mark.parametrize("name", PARTS)
+@pytest.mark.parametrize("name", [n if n in CORE_PARTS else pytest.param(n, marks=pytest.mark.slow) for n in PARTS])
 def test_random_commands_without_warnings(name):
     env = InsertionEnv(EnvConfig(scene=SceneConfig(part=name), control_hz=50.0, settle_s=0.05))
     rng = np.random.default_rng(1)
@@ -78,7 +79,7 @@ def test_random_commands_without_warnings(name):
         env.close()
 
 
-@pytest.mark.parametrize("name", PARTS)
+@pytest.mark.parametrize("name", [n if n in CORE_PARTS else pytest.param(n, marks=pytest.mark.slow) for n in PARTS])
 def test_aligned_press_seats(name):
     r = press_down(name)
     assert r.finger_contact, str(r)
@@ -87,7 +88,7 @@ def test_aligned_press_seats(name):
     assert r.warnings == 0
 
 
-@pytest.mark.parametrize("name", PARTS)
+@pytest.mark.parametrize("name", [n if n in CORE_PARTS else pytest.param(n, marks=pytest.mark.slow) for n in PARTS])
 def test_lateral_offset_beyond_chamfer_does_not_seat(name, parts):
     part = parts[name]
     dx = part.params.get("chamfer", 0.0) + part.clearance + 0.001
