@@ -63,7 +63,9 @@ def test_one_short_epoch_of_each_experiment_loads(experiment, roots, tmp_path):
     assert meta.test_metrics and set(meta.test_metrics) == set(res.test_metrics)
     assert meta.extra["masked"] == (None if experiment in ("unet_ring", "obb_keypoint") else experiment == "siamese_ei")
     assert (res.out / "checkpoints" / "last.ckpt").is_file() and (res.out / "metrics.json").is_file()
-    assert list((res.out / "logs").glob("version_*/metrics.csv"))
+    (csv,) = list((res.out / "logs").glob("version_*/metrics.csv"))
+    header = csv.read_text().splitlines()[0].split(",")
+    assert "time/wall_s" in header  # the model card plots the validation metric against it
     # the saved weights are the trained net's (not a fresh initialisation)
     fresh = type(model)(model.config)
     assert any(not torch.equal(a, b) for a, b in zip(model.state_dict().values(), fresh.state_dict().values()))

@@ -11,6 +11,8 @@ the mean of per-process medians. ``python -m percept.models.evaluate`` gives exa
 """
 from __future__ import annotations
 
+import time
+
 import lightning.pytorch as pl
 import numpy as np
 import torch
@@ -30,6 +32,10 @@ class _Base(pl.LightningModule):
         self.net, self.optim, self.max_epochs = net, optim, max_epochs
         self._records: dict[str, list[dict]] = {"val": [], "test": []}
         self.test_metrics: dict[str, float] = {}
+        self._t0: float | None = None
+
+    def on_train_start(self) -> None:
+        self._t0 = time.monotonic()
 
     # subclasses: step(batch) -> (loss, records or None for train)
     def step(self, batch: dict, with_records: bool):
@@ -60,7 +66,12 @@ class _Base(pl.LightningModule):
         if not recs:
             return {}
         m = self.summarise(M.concat_records(recs))
-        self.log_dict({f"{stage}/{k}": float(v) for k, v in m.items() if np.isfinite(v)}, sync_dist=True)
+        logged = {f"{stage}/{k}": float(v) for k, v in m.items() if np.isfinite(v)}
+        if stage == "val" and self._t0 is not None:
+            # wall-clock seconds since this session's training started, for the model card's
+            # validation-metric-against-time plot (a resumed run starts again from 0)
+            logged["time/wall_s"] = time.monotonic() - self._t0
+        self.log_dict(logged, sync_dist=True)
         return m
 
     def on_validation_epoch_end(self) -> None:
