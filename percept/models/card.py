@@ -1,0 +1,150 @@
+"""Ship a trained model: copy its percept checkpoint into ``checkpoints/`` beside a model card.
+
+    python -m percept.models.card run=outputs/train/unet_ring name=unet_ring \
+        shifted=datasets/ring_seg_shifted [out=checkpoints] [max_mb=10]
+
+The card (``<out>/<name>.md``) says what the model was trained on (dataset kind, size, seed,
+camera preset, checksum), the exact training command, the wall time and the machine, the
+metrics on the run's test split (stored in the checkpoint) and on a shifted split (recomputed
+here with :func:`percept.models.evaluate.evaluate_checkpoint`), and shows the validation metric
+against wall-clock time (``<out>/<name>_val.png``). A checkpoint over ``max_mb`` is refused.
+"""
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import json
+import os
+import platform
+import shutil
+import sys
+from pathlib import Path
+
+import torch
+
+from percept.models.checkpoint import load_model
+from percept.util.io import write_text_atomic
+
+#: the validation metric each kind's best checkpoint is chosen by (training/modules.py)
+MONITOR = {"unet": ("val/iou", "max"), "obb_keypoint": ("val/loss", "min"), "siamese": ("val/loss", "min")}
+
+
+def read_val_curve(run: Path, metric: str) -> tuple[list[float], list[float], str]:
+    """(wall seconds, metric values, how the time axis was obtained) of a run's validation
+    epochs, from ``logs/version_*/metrics.csv``. Runs that logged ``time/wall_s`` give measured
+    times; older runs get epochs spread evenly between the run's first and last file times
+    (said so in the returned note)."""
+    csvs = sorted(run.glob("logs/version_*/metrics.csv"))
+    if not csvs:
+        raise FileNotFoundError(f"{run}: no logs/version_*/metrics.csv")
+    rows = [r for f in csvs for r in csv.DictReader(open(f)) if r.get(metric)]
+    values = [float(r[metric]) for r in rows]
+    if rows and all(r.get("time/wall_s") for r in rows):
+        return [float(r["time/wall_s"]) for r in rows], values, "measured (time/wall_s)"
+    t0 = (run / "config.yaml").stat().st_mtime
+    t1 = max(p.stat().st_mtime for p in run.glob("checkpoints/*.ckpt"))
+    n = max(1, len(values))
+    return [(t1 - t0) * (i + 1) / n for i in range(len(values))], values, (
+        "interpolated: epochs spread evenly between the run's start and its last checkpoint")
+
+
+def plot_curve(t: list[float], v: list[float], metric: str, title: str, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    ax.plot([x / 60 for x in t], v, marker="o", ms=3)
+    ax.set_xlabel("wall-clock time (min)")
+    ax.set_ylabel(metric)
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _table(metrics: dict) -> str:
+    rows = [f"| {k} | {v:.4g} |" for k, v in sorted(metrics.items()) if isinstance(v, (int, float))]
+    return "\n".join(["| metric | value |", "|---|---|", *rows])
+
+
+def _dataset_line(root: str | None) -> str:
+    if not root or not (Path(root) / "meta.json").is_file():
+        return f"`{root}` (meta.json not found here)"
+    meta = json.loads((Path(root) / "meta.json").read_text())
+    cfg = meta.get("config", {})
+    cam = meta.get("camera", {})
+    return (f"`{root}`: kind {meta.get('kind')}, n = {cfg.get('n', meta.get('n'))}, seed {cfg.get('seed')}, "
+            f"camera preset {cam.get('preset')} at {meta['intrinsics']['width']}x{meta['intrinsics']['height']}")
+
+
+def write_card(run: str | Path, name: str, shifted: str | None = None, out: str | Path = "checkpoints",
+               max_mb: float = 10.0, note: str = "") -> Path:
+    """Copy ``run/model.pt`` to ``out/<name>.pt`` and write ``out/<name>.md`` (see module doc)."""
+    from percept.models.evaluate import evaluate_checkpoint
+
+    run, out = Path(run), Path(out)
+    src = run / "model.pt"
+    size_mb = src.stat().st_size / 2**20
+    if size_mb > max_mb:
+        raise ValueError(f"{src}: {size_mb:.1f} MB is over the {max_mb} MB a shipped checkpoint may take")
+    model = load_model(src)
+    meta = model.meta
+    metric, _ = MONITOR[model.kind]
+    t, v, how = read_val_curve(run, metric)
+    out.mkdir(parents=True, exist_ok=True)
+    dst = out / f"{name}.pt"
+    shutil.copyfile(src, dst)
+    plot = plot_curve(t, v, metric, f"{name}: validation {metric}", out / f"{name}_val.png")
+    shifted_metrics = evaluate_checkpoint(dst, shifted) if shifted else {}
+    cfg_text = (run / "config.yaml").read_text() if (run / "config.yaml").is_file() else ""
+    data_root = next((ln.split(":", 1)[1].strip() for ln in cfg_text.splitlines()
+                      if ln.strip().startswith("root:")), None)
+    n_params = sum(p.numel() for p in model.parameters())
+    text = f"""# {name}
+
+{note}
+
+- **Model**: `{model.kind}` ({n_params:,} parameters), config `{json.dumps(model.config if isinstance(model.config, dict) else getattr(model.config, '__dict__', str(model.config)), default=str)}`
+- **Input**: camera preset `{meta.camera_preset}`, {meta.input_size[0]} x {meta.input_size[1]} px (H x W), {meta.in_channels} channels
+- **Training data**: {_dataset_line(data_root)}; dataset checksum `{meta.dataset_checksum[:16]}...`
+- **Command**: `{meta.training_command}`
+- **Wall time**: {t[-1] / 60 if t else float('nan'):.1f} min to the last validation epoch ({len(v)} epochs; time axis {how})
+- **Machine**: {platform.machine()} CPU, {os.cpu_count()} cores, torch {torch.__version__}, Python {platform.python_version()}; no GPU
+- **File**: `{dst.name}`, {size_mb:.2f} MB; written {_dt.date.today().isoformat()}
+
+## Test split (the run's own held-out images)
+
+{_table(meta.test_metrics)}
+
+## Shifted split{f' (`{shifted}`)' if shifted else ''}
+
+{_table(shifted_metrics) if shifted_metrics else 'not measured'}
+
+## Validation {metric} against wall-clock time
+
+![validation curve]({plot.name})
+"""
+    card = out / f"{name}.md"
+    write_text_atomic(card, text)
+    return card
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
+    unknown = set(args) - {"run", "name", "shifted", "out", "max_mb", "note"}
+    if unknown or not {"run", "name"} <= set(args):
+        print(f"usage: python -m percept.models.card run=DIR name=NAME [shifted=DATA] [out=checkpoints] "
+              f"[max_mb=10] [note=TEXT]; unknown: {sorted(unknown)}", file=sys.stderr)
+        return 1
+    card = write_card(args["run"], args["name"], args.get("shifted"), args.get("out", "checkpoints"),
+                      float(args.get("max_mb", 10.0)), args.get("note", ""))
+    print(card)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,36 @@
+"""A trained run ships as checkpoints/<name>.pt beside a model card with its figures."""
+from __future__ import annotations
+
+import pytest
+
+from percept.data.testing import tiny_dataset
+from percept.models import load_model
+from percept.models.card import read_val_curve, write_card
+from percept.models.training.run import train
+
+from test_train import config  # noqa: E402  (the tiny-run config of tests/models/test_train.py)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    base = tmp_path_factory.mktemp("card")
+    root = tiny_dataset("ring_seg", base)
+    res = train(config("unet_ring", root, base / "run", "trainer.max_epochs=2"))
+    return res.out, root
+
+
+def test_card_copies_the_checkpoint_and_states_its_figures(run, tmp_path):
+    out_dir, root = run
+    card = write_card(out_dir, "unet_tiny", shifted=str(root), out=tmp_path)
+    assert load_model(tmp_path / "unet_tiny.pt").kind == "unet"
+    assert (tmp_path / "unet_tiny_val.png").stat().st_size > 1000
+    text = card.read_text()
+    assert "pytest unet_ring" in text and "ring_seg" in text and "## Shifted split" in text
+    t, v, how = read_val_curve(out_dir, "val/iou")
+    assert len(t) == len(v) == 2 and how.startswith("measured") and t[0] < t[1]
+    assert f"| iou | " in text
+
+
+def test_card_refuses_an_oversized_checkpoint(run, tmp_path):
+    with pytest.raises(ValueError, match="over the"):
+        write_card(run[0], "big", out=tmp_path, max_mb=1e-6)
