@@ -19,9 +19,10 @@ is far too high for the key chamfers to turn the part.
 
 Collision: B's bore is a ring of box staves along the grooved outline (lands
 split into <= 18 deg staves, ~20 around; each groove adds two side staves and
-a floor stave moved out by the groove depth), plus a floor; the staves end 0.1 mm
-below B's face and three flat stop pads on the widest lands carry A's collar (which
-collides as three boxes over them). A is a chamfered cylinder plus one chamfered
+a floor stave moved out by the groove depth), plus a floor. The staves end 0.1 mm
+below B's face (three flat stop pads on the widest lands carry A's collar, which collides
+as three boxes over them) and 0.1 mm above the seated tip's chamfer: only that chamfer,
+inside A's cylinder, ever goes lower. A is a chamfered cylinder plus one chamfered
 convex key per protrusion.
 
 Holder: in the seed B is held by a gripping device on a second arm. Here B stands in a
@@ -152,6 +153,7 @@ def _holder(outer_radius: float, z_bottom: float) -> tuple[list[trimesh.Trimesh]
     return meshes, boxes, plate_half
 
 
+WALL_CLEAR = 0.1e-3  # bore walls end this far above the seated chamfer's top
 STOP_RELIEF = 0.1e-3  # bore staves end this far below B's face, so A's collar lands on the pads only
 
 
@@ -213,7 +215,11 @@ def ring_connector(
         [VisualMesh("ring", union_meshes([wall, base]), RING_RGBA, "receptacle"),
          VisualMesh("ring_face", face, FACE_RGBA, "receptacle_feature"),
          VisualMesh("holder", trimesh.util.concatenate(holder_meshes), HOLDER_RGBA, "receptacle")],
-        [*outline_wall_staves(outline, pocket - STOP_RELIEF, 3.0e-3, z_top=-STOP_RELIEF),
+        # The bore walls end just above where the seated tip's chamfer begins: below that only
+        # A's chamfer ever is, and it lies inside A's cylinder, which meets the walls first. So
+        # the seated, pressed part does not test its chamfer mesh against every stave (the
+        # costliest pairs: 14k -> 20k+ steps/s).
+        [*outline_wall_staves(outline, depth - chamfer - WALL_CLEAR - STOP_RELIEF, 3.0e-3, z_top=-STOP_RELIEF),
          *_stop_pads(inner_radius, outer_radius, angles),
          Primitive("box", size=(outer_radius, outer_radius, floor / 2), pos=(0, 0, -pocket - floor / 2)),
          *jaws],
