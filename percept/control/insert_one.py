@@ -1,0 +1,216 @@
+"""Insert-One (seed 000) from an in-hand start: tracking-based alignment, then impedance search.
+
+Three controllers share this class and one config:
+
+* ``insert_one``: eq. 5 once, then the feedback law (eqs. 6-8, K_t = 1, K_R = 0.3) until
+  e_c (eq. 4) < ``eps`` or ``max_iterations``; then the search stage
+  (:mod:`percept.control.insert_one_search`).
+* ``insert_one_wo_ics``: the same alignment, then a plain push down the believed hole axis
+  (the shared :class:`~percept.control.base.ScriptedInsertion`), no search.
+* ``insert_one_dc``: the paper's Direct Control: eq. 5 once, then the same search.
+
+What it uses (all in the Observation or known before the episode): the images of the world
+camera(s) its env overrides render, their believed calibration, the measured T_BE and
+wrench, the part's mesh (the tracker's model) and nominal grasp (the tracker's first guess
+of the in-hand pose, refined on the first frame), the hole axis of ``T_BH_prior`` and the
+demonstration file (:class:`~percept.control.insert_one_align.Demo`). No ground truth.
+
+One alignment iteration: send the reference pose (rate-limited by ``v_move`` / ``w_move``),
+wait ``settle_s`` after the set-point got there while tracking every control period, then
+read T_CO from the tracker (T_CO = T_BC^-1 T_BO with the believed T_BC of the demo's
+camera: the law is object-centric in that camera's frame, as in the paper) and compute e_c.
+A lost track raises :class:`TrackLost`; the harness records the episode as failed with the
+message (``controller raised: TrackLost: ...``).
+
+Trace: ``e_c`` (eq. 4, rad + m) and ``e_c_trans_mm`` per alignment iteration (believed);
+``drop_mm`` (the TCP drop seen in the search) once, if the search started.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
+from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
+from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
+from percept.control.motion import step_toward
+from percept.geometry.se3 import inv_pose, pose_error
+from percept.sim.observation import Command, Observation
+
+
+class TrackLost(RuntimeError):
+    """The tracker lost the object: the episode cannot go on."""
+
+
+@dataclass
+class InsertOneConfig:
+    """demo: the demonstration file (JSON, one entry per part; hashed into the cell
+    fingerprint). cameras: world cameras to track with (empty: every world camera with
+    images; the demo's camera must be among them). tracker: TrackerConfig overrides.
+    init_updates: tracker updates on the first frame (from the nominal grasp).
+    K_t, K_R: feedback gains (eqs. 7, 6). eps: e_c threshold (rad + m). max_iterations:
+    alignment iterations (the eq. 5 move counts as the first). settle_s: wait after the
+    set-point reached the reference before measuring (s). v_move, w_move: set-point
+    speed limits (m/s, rad/s). search: the search stage. push: the plain push of
+    ``insert_one_wo_ics`` (its approach_clearance is replaced by the demo's clearance)."""
+
+    checkpoint_params = ("demo",)
+
+    demo: str = "demos/insert_one.json"
+    cameras: tuple[str, ...] = ()
+    tracker: dict = field(default_factory=dict)
+    init_updates: int = 3
+    K_t: float = 1.0
+    K_R: float = 0.3
+    eps: float = 0.002
+    max_iterations: int = 8
+    settle_s: float = 0.3
+    v_move: float = 0.03
+    w_move: float = 0.5
+    search: SearchConfig = field(default_factory=SearchConfig)
+    push: ScriptConfig = field(default_factory=ScriptConfig)
+
+    def __post_init__(self) -> None:
+        if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
+            raise ValueError("InsertOneConfig: need max_iterations >= 1, init_updates >= 1, eps > 0")
+
+
+_MODELS: dict[tuple, object] = {}
+
+
+def _view_model(part):
+    """The tracker's sparse viewpoint model of the part's object mesh (cached per mesh)."""
+    from percept.perception.tracker_model import build_view_model, concat_meshes
+
+    V, F = concat_meshes(part.obj.visuals)
+    key = (part.name, V.shape, float(np.round(V.sum(), 9)), F.shape)
+    if key not in _MODELS:
+        _MODELS[key] = build_view_model(V, F)
+    return _MODELS[key]
+
+
+class InsertOneBase:
+    """Shared alignment / finish logic; subclasses set ``feedback`` and ``finish``."""
+
+    requires_oracle = False
+    Config = InsertOneConfig
+    feedback = True  # iterate eqs. 6-7 after eq. 5
+    finish = "search"  # "search" or "push"
+
+    def __init__(self, knowledge: TaskKnowledge, cfg: InsertOneConfig):
+        self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
+        self.demo: Demo = load_demo(cfg.demo, self.part.name)
+        self.model = _view_model(self.part)
+        self._trace: dict[str, list[float]] = {}
+
+    # --- episode ---------------------------------------------------------------------
+    def reset(self, obs: Observation) -> None:
+        from percept.perception.tracker import Tracker, TrackerCamera, TrackerConfig
+
+        names = list(self.cfg.cameras) or [n for n, c in obs.calib.items() if c.mount == "world" and n in obs.images]
+        for n in names + [self.demo.camera]:
+            cal = obs.calib.get(n)
+            if cal is None or cal.mount != "world" or n not in obs.images:
+                raise ValueError(f"{self.name}: camera {n!r} is not a rendered world camera of this observation "
+                                 f"(rendered: {sorted(obs.images)}); set obs_cameras in the controller's env")
+        if self.demo.camera not in names:
+            raise ValueError(f"{self.name}: the demo's camera {self.demo.camera!r} is not among cameras {names}")
+        cams = [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in names]
+        self.tracker = Tracker(self.model, cams, TrackerConfig.from_dict(dict(self.cfg.tracker)))
+        self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
+        self.up = obs.T_BH_prior[:3, 2] / np.linalg.norm(obs.T_BH_prior[:3, 2])
+        self.tracker.set_pose(obs.T_BE @ inv_pose(self.part.grasp.T_OG))  # nominal grasp: the first guess
+        for _ in range(self.cfg.init_updates):
+            self._track(obs)
+        self.setpoint = obs.T_BE.copy()
+        self.reference = self.setpoint.copy()
+        self.iteration = 0
+        self.phase = "align"
+        self._reached_at: float | None = None
+        self.search: ImpedanceSearch | None = None
+        self.script: ScriptedInsertion | None = None
+        self._trace = {"e_c": [], "e_c_trans_mm": []}
+        self._begin_iteration(obs)
+
+    def trace(self) -> dict[str, list[float]]:
+        return {k: list(v) for k, v in self._trace.items()}
+
+    def _track(self, obs: Observation) -> np.ndarray:
+        """Update the tracker on ``obs``; the object pose T_CO in the demo camera's frame."""
+        r = self.tracker.update(obs.images)
+        if r.status != "ok":
+            raise TrackLost(f"tracker lost the object at t = {obs.t:.2f} s in phase {self.phase!r} "
+                            f"(score {r.score:.2f}, {r.n_depth} depth / {r.n_region} region residuals)")
+        return inv_pose(self.T_BC) @ r.T_BO
+
+    def _begin_iteration(self, obs: Observation) -> None:
+        """Measure e_c on the current frame and pick the next reference, or leave the
+        alignment stage."""
+        T_CO = inv_pose(self.T_BC) @ self.tracker.T_BO
+        e_c = pose_dist(T_CO, self.demo.T_CO_p)
+        self._trace["e_c"].append(e_c)
+        self._trace["e_c_trans_mm"].append(1e3 * float(np.linalg.norm(T_CO[:3, 3] - self.demo.T_CO_p[:3, 3])))
+        last = self.iteration >= (self.cfg.max_iterations if self.feedback else 1)
+        if self.iteration > 0 and (e_c < self.cfg.eps or last):
+            self._start_finish(obs)
+            return
+        if self.iteration == 0:  # eq. 5 (Direct Control's only move)
+            self.reference = direct_target(self.T_BC, self.demo.T_CO_p, T_CO, obs.T_BE)
+        else:  # eqs. 6-7 from the measured end-effector pose
+            self.reference = feedback_target(self.T_BC, self.demo.T_CO_p, T_CO, obs.T_BE, self.cfg.K_t, self.cfg.K_R)
+        self.iteration += 1
+        self._reached_at = None
+
+    def _start_finish(self, obs: Observation) -> None:
+        # The surface, as the TCP height at which the object would touch it: the demo held
+        # the object clearance_m above it at the pose just aligned to.
+        z_surface = float(self.up @ self.setpoint[:3, 3]) - self.demo.clearance_m
+        if self.finish == "search":
+            self.phase = "search"
+            self.search = ImpedanceSearch(self.cfg.search, self.setpoint, self.up, z_surface, self.k.dt, obs.t)
+        else:
+            self.phase = "push"
+            pc = ScriptConfig(**{**vars(self.cfg.push), "approach_clearance": self.demo.clearance_m})
+            self.script = ScriptedInsertion(pc, self.part.insertion_depth, self.k.dt, self.k.impedance.K_t)
+            self.script.reset(obs)
+            self._goal = shifted(self.setpoint, self.up, -(self.demo.clearance_m + self.part.insertion_depth))
+
+    def act(self, obs: Observation) -> Action:
+        if self.phase == "align":
+            self._track(obs)
+            self.setpoint = step_toward(self.setpoint, self.reference, self.k.dt, self.cfg.v_move, self.cfg.w_move)
+            d, a = pose_error(self.setpoint, self.reference)
+            if d < 1e-9 and a < 1e-9:
+                self._reached_at = obs.t if self._reached_at is None else self._reached_at
+                if obs.t - self._reached_at >= self.cfg.settle_s:
+                    self._begin_iteration(obs)
+            if self.phase == "align":
+                return Action(Command(self.setpoint, 0.0), "align", False)
+        if self.phase == "search":
+            cmd, phase, done = self.search.step(obs)
+            if self.search.drop_at is not None and "drop_mm" not in self._trace:
+                self._trace["drop_mm"] = [1e3 * (self.search.z_ref - self.search.min_z)]
+            return Action(cmd, phase, done)
+        remaining = float(self.up @ (obs.T_BE[:3, 3] - self._goal[:3, 3]))
+        T, phase, done = self.script.step(obs, self._goal, self.up, remaining)
+        return Action(Command(T, 0.0), phase, done)
+
+
+@register_controller("insert_one")
+class InsertOneController(InsertOneBase):
+    """Insert-One: feedback alignment, then the impedance search."""
+
+
+@register_controller("insert_one_wo_ics")
+class InsertOneWithoutSearch(InsertOneBase):
+    """Insert-One without the impedance control search: feedback alignment, then a plain push."""
+
+    finish = "push"
+
+
+@register_controller("insert_one_dc")
+class InsertOneDirectControl(InsertOneBase):
+    """The paper's Direct Control: eq. 5 once, then the same impedance search."""
+
+    feedback = False
