@@ -5,7 +5,7 @@ description: >-
   well-calibrated cell (T_BC noise 1 mm / 0.1 deg). Cells whose part or controller does not
   exist yet are listed as pending and skipped.
 episodes: 2
-pending: [amp15, nema_1_15, spur_gear_shaft, insert_one, insert_one_wo_ics]
+pending: [amp15, nema_1_15, spur_gear_shaft]   # the parts wait for the table start (issue 12 item 3)
 perturbations:
   yaw_0: {description: "no yaw offset", effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}}}
   yaw_p30: {effects: {calibration_noise: {sigma_mm: 1.0, sigma_deg: 0.1}, yaw_offset: {deg: 30}}}
@@ -19,9 +19,10 @@ tables:
     metric: count
     row_header: [Task, "Offset (deg)"]
     columns:
-      - {label: Direct Control, controller: direct}
+      - {label: Direct Control, controller: insert_one_dc}
       - {label: Insert-One (w/o ICS), controller: insert_one_wo_ics}
       - {label: Insert-One (Ours), controller: insert_one}
+      - {label: Scripted direct (our reference), controller: direct}
     rows:
       - {label: [AMP Connector, "0"], task: amp15, perturb: yaw_0}
       - {label: ["", "30"], task: amp15, perturb: yaw_p30}

@@ -121,6 +121,7 @@ class InsertOneBase:
         self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
         self.up = obs.T_BH_prior[:3, 2] / np.linalg.norm(obs.T_BH_prior[:3, 2])
         self.tracker.set_pose(obs.T_BE @ inv_pose(self.part.grasp.T_OG))  # nominal grasp: the first guess
+        self.phase = "init"
         for _ in range(self.cfg.init_updates):
             self._track(obs)
         self.setpoint = obs.T_BE.copy()
