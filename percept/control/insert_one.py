@@ -11,9 +11,9 @@ Three controllers share this class and one config:
 
 What it uses (all in the Observation or known before the episode): the images of the world
 camera(s) its env overrides render, their believed calibration, the measured T_BE and
-wrench, the part's mesh (the tracker's model) and nominal grasp (the tracker's first guess
-of the in-hand pose, refined on the first frame), the hole axis of ``T_BH_prior`` and the
-demonstration file (:class:`~percept.control.insert_one_align.Demo`). No ground truth.
+wrench, the part's mesh (the tracker's model), the hole axis of ``T_BH_prior`` and the
+demonstration file (whose in-hand pose and end-effector pose give the tracker's first
+guess, :meth:`~percept.control.insert_one_align.Demo.predicted_T_CO`, refined on the first frame) (:class:`~percept.control.insert_one_align.Demo`). No ground truth.
 
 One alignment iteration: send the reference pose (rate-limited by ``v_move`` / ``w_move``),
 wait ``settle_s`` after the set-point got there while tracking every control period, then
@@ -120,7 +120,10 @@ class InsertOneBase:
         self.tracker = Tracker(self.model, cams, TrackerConfig.from_dict(dict(self.cfg.tracker)))
         self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
         self.up = obs.T_BH_prior[:3, 2] / np.linalg.norm(obs.T_BH_prior[:3, 2])
-        self.tracker.set_pose(obs.T_BE @ inv_pose(self.part.grasp.T_OG))  # nominal grasp: the first guess
+        # First guess: the object in the hand as demonstrated, placed in the camera by the
+        # robot's motion since the demo (not by the believed T_BC, which may be centimetres
+        # off at the object), then expressed in the tracker's (believed) world frame.
+        self.tracker.set_pose(self.T_BC @ self.demo.predicted_T_CO(obs.T_BE))
         self.phase = "init"
         for _ in range(self.cfg.init_updates):
             self._track(obs)

@@ -63,14 +63,16 @@ class Demo:
     """One task's demonstration. camera: the (world) camera the frame came from. T_CO_p,
     T_CE_p: (4, 4) tracked object pose and end-effector pose in that camera's frame.
     clearance_m: height of the object above the receptacle surface in the demonstration
-    (what the demonstrator set; the search stage's surface estimate). score: the tracker's
-    score on the demo frame."""
+    (what the demonstrator set; the search stage's surface estimate). T_BE_p: (4, 4) the
+    end-effector pose the robot measured (kinematics, world) at the demo. score: the
+    tracker's score on the demo frame."""
 
     part: str
     camera: str
     T_CO_p: np.ndarray
     T_CE_p: np.ndarray
     clearance_m: float
+    T_BE_p: np.ndarray
     score: float = 1.0
 
     @property
@@ -81,16 +83,23 @@ class Demo:
     def to_json(self) -> dict:
         return {"part": self.part, "camera": self.camera, "T_CO_p": np.asarray(self.T_CO_p).tolist(),
                 "T_CE_p": np.asarray(self.T_CE_p).tolist(), "clearance_m": float(self.clearance_m),
-                "score": float(self.score)}
+                "T_BE_p": np.asarray(self.T_BE_p).tolist(), "score": float(self.score)}
 
     @classmethod
     def from_json(cls, d: dict) -> "Demo":
-        keys = {"part", "camera", "T_CO_p", "T_CE_p", "clearance_m", "score"}
+        keys = {"part", "camera", "T_CO_p", "T_CE_p", "clearance_m", "T_BE_p", "score"}
         unknown = set(d) - keys
         if unknown:
             raise ValueError(f"demo entry: unknown key(s) {sorted(unknown)}; valid: {sorted(keys)}")
         return cls(d["part"], d["camera"], np.array(d["T_CO_p"], float), np.array(d["T_CE_p"], float),
-                   float(d["clearance_m"]), float(d.get("score", 1.0)))
+                   float(d["clearance_m"]), np.array(d["T_BE_p"], float), float(d.get("score", 1.0)))
+
+    def predicted_T_CO(self, T_BE: np.ndarray) -> np.ndarray:
+        """Where the object should appear in the camera with the end-effector at ``T_BE``
+        (measured, world) if it sits in the hand as demonstrated: T_CE_p (T_BE_p^-1 T_BE)
+        T_EO_p. Uses only the robot's own motion since the demo, never the calibration:
+        the camera and the robot base have not moved, however wrong the belief about T_BC."""
+        return self.T_CE_p @ inv_pose(self.T_BE_p) @ T_BE @ self.T_EO_p
 
 
 def load_demo(path: str | Path, part: str) -> Demo:

@@ -5,7 +5,8 @@ env's in-hand start with no offsets or noise: the nominal grasp, ``approach_heig
 the opening) and one RGB-D frame of the controller's camera is taken, as the controller's
 env overrides render it. The tracker, started at the true object pose (the teacher knows
 where they put it) and refined on that frame, gives T_CO_p; the end-effector's pose in
-the same camera, T_CE_p, comes from the measured T_BE and the (here exact) calibration.
+the same camera, T_CE_p, comes from the measured T_BE (also stored, T_BE_p) and the (here
+exact) calibration.
 The demonstrator also writes down how high above the receptacle surface they held the
 object (``clearance_m``, the true height). The controller then only reads the file
 (:func:`percept.control.insert_one_align.load_demo`).
@@ -68,7 +69,7 @@ def record_demo(env_dict: dict, camera: str | None = None, updates: int = 10, se
             raise RuntimeError(f"the tracker lost the object on the demonstration frame ({res})")
         T_HO = inv_pose(env.receptacle_pose()) @ T_BO_true
         return Demo(env.part.name, cam, inv_pose(cal.T_BC) @ res.T_BO, inv_pose(cal.T_BC) @ obs.T_BE,
-                    float(T_HO[2, 3]), float(res.score))
+                    float(T_HO[2, 3]), obs.T_BE.copy(), float(res.score))
     finally:
         env.close()
 

@@ -66,6 +66,21 @@ def test_feedback_rotation_gain_is_applied():
     np.testing.assert_allclose(T[:3, 3], [-0.01, 0.0, 0.0], atol=1e-12)
 
 
+def test_demo_predicts_the_object_in_the_camera_from_robot_motion_alone():
+    """The tracker's first guess needs no calibration: T_CE_p (T_BE_p^-1 T_BE) T_EO_p is the
+    true T_CO when the object sits in the hand as demonstrated."""
+    from percept.control.insert_one_align import Demo
+
+    rng = np.random.default_rng(1)
+    T_BC = make_pose(so3_exp(np.array([2.2, 0.0, 0.0])), [0.45, 0.0, 0.3])
+    T_EO = make_pose(t=[0, 0, -0.026]) @ _rand_pose(rng, 0.002, 0.05)
+    T_BE_p = make_pose(t=[0.0, 0.0, 0.06])
+    demo = Demo("p", "front", inv_pose(T_BC) @ T_BE_p @ T_EO, inv_pose(T_BC) @ T_BE_p, 0.01, T_BE_p)
+    T_BE = T_BE_p @ _rand_pose(rng, 0.01, 0.3)
+    np.testing.assert_allclose(demo.predicted_T_CO(T_BE), inv_pose(T_BC) @ T_BE @ T_EO, atol=1e-12)
+    np.testing.assert_allclose(demo.T_EO_p, T_EO, atol=1e-12)
+
+
 @pytest.mark.parametrize("pattern", PATTERNS)
 def test_patterns_start_at_centre_and_stay_within_radius(pattern):
     p = pattern_points(pattern, 0.0025, 0.0005, 8)
