@@ -9,8 +9,9 @@ Augmentation (:func:`color_jitter`): brightness, contrast and saturation factors
 image; it moves no pixel, so masks, boxes, keypoints and poses stay exact. For M_ei pairs the
 OBB mask is applied again after jittering (contrast would otherwise lift the black outside).
 
-Resizing (:func:`resize_sample`): to ``image_size`` (H, W) by bilinear interpolation (masks
-nearest); pixel labels (corners, keypoints) are scaled with it.
+Resizing (:func:`percept.models.preprocess.resize_sample`): to ``image_size`` (H, W) by
+bilinear interpolation (masks nearest); pixel labels (corners, keypoints) are scaled with it.
+It is the preprocessing the inference API (:mod:`percept.perception.learned`) calls too.
 """
 from __future__ import annotations
 
@@ -20,11 +21,11 @@ from pathlib import Path
 import lightning.pytorch as pl
 import numpy as np
 import torch
-from torch.nn import functional as F
 from torch.utils.data import DataLoader, Dataset, RandomSampler, Subset
 
 from percept.data.datasets import ObbKeypointDataset, PosePairDataset, RingSegDataset
 from percept.data.format import load_meta
+from percept.models.preprocess import resize_sample, round_size  # noqa: F401  (round_size: re-exported)
 from percept.models.training.config import AugmentConfig, DataConfig
 
 DATASETS = {"ring_seg": RingSegDataset, "obb_keypoints": ObbKeypointDataset, "pose_pairs": PosePairDataset}
@@ -106,32 +107,6 @@ def color_jitter(img: torch.Tensor, cfg: AugmentConfig, g: torch.Generator | Non
     return out.clamp_(0, 1)
 
 
-def _resize(x: torch.Tensor, size: tuple[int, int], nearest: bool = False) -> torch.Tensor:
-    if tuple(x.shape[-2:]) == tuple(size):
-        return x
-    mode = "nearest" if nearest else "bilinear"
-    kw = {} if nearest else {"align_corners": False, "antialias": True}
-    return F.interpolate(x[None], size=size, mode=mode, **kw)[0]
-
-
-def resize_sample(s: dict, size: tuple[int, int]) -> dict:
-    """Resize the images / masks of one sample to ``size`` (H, W); scale pixel labels."""
-    keys = [k for k in ("image", "image_a", "image_b") if k in s]
-    h0, w0 = s[keys[0]].shape[-2:]
-    if (h0, w0) == tuple(size):
-        return s
-    for k in keys:
-        s[k] = _resize(s[k], size)
-    for k in ("mask", "mask_a", "mask_b", "depth"):
-        if k in s:
-            s[k] = _resize(s[k], size, nearest=True)
-    scale = torch.tensor([size[1] / w0, size[0] / h0])
-    for k in ("corners", "keypoints"):
-        if k in s:
-            s[k] = s[k] * scale
-    return s
-
-
 class Prepared(Dataset):
     """A dataset (or subset) with resizing and, for training, augmentation applied per item.
     Only tensor entries the training needs are passed on (collation stays cheap)."""
@@ -152,11 +127,6 @@ class Prepared(Dataset):
                         s[k] = s[k] * s[mk]
         s.pop("depth", None)  # RGB models; depth (RGB-D) is not wired into training yet
         return {k: v for k, v in s.items() if isinstance(v, torch.Tensor)}
-
-
-def round_size(size: tuple[int, int], multiple: int) -> tuple[int, int]:
-    """(H, W) rounded to the nearest multiple (at least one multiple)."""
-    return tuple(max(multiple, int(round(v / multiple)) * multiple) for v in size)
 
 
 class PerceptDataModule(pl.LightningDataModule):
