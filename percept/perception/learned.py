@@ -1,0 +1,185 @@
+"""The inference API of the learned perception models: the one way controllers use them.
+
+Three predictors, each built from a percept checkpoint file (:mod:`percept.models.checkpoint`)
+and the camera preset the caller will feed it::
+
+    seg = RingSegmenter("checkpoints/unet_ring.pt", camera_preset="d435_wrist")
+    det = BoxKeypointDetector("checkpoints/obb_keypoint.pt", camera_preset="d435_wrist")
+    pose = PoseOffsetEstimator("checkpoints/siamese_ei.pt", camera_preset="d435_wrist")
+    rgb = obs.images["hand"].rgb                       # (H, W, 3) uint8 of an Observation
+    ring = seg(rgb)                                    # Segmentation: mask (H, W) bool, probability
+    boxes = det(rgb)                                   # [Detection], pixels of rgb itself
+    ref = pose.reference(rgb_bottleneck, corners_bottleneck)   # once, at the taught pose
+    off = pose(ref, rgb, boxes[0].corners)             # PoseOffset: T_delta (4, 4) in E
+
+Loading refuses (:class:`~percept.models.checkpoint.CheckpointError`, naming the file) a
+file of another model kind, a checkpoint trained on another camera preset, or an unusable
+file. A call refuses (``ValueError``) an image of another size than the training images, a
+non-RGB image, or (``camera_preset=`` given per call) another preset.
+
+Preprocessing is :mod:`percept.models.preprocess`, the functions the training data pipeline
+calls: uint8 / 255 (or a float image in [0, 1]), the OBB mask for a masked (M_ei) Siamese
+model, the antialiased bilinear resize to the network input recorded in the checkpoint
+(``meta.extra["network_input_size"]``). Outputs are mapped back to the image's own pixels.
+Models run in eval mode under ``torch.no_grad`` on the CPU; ``threads`` sets the torch
+intra-op threads for each call (restored afterwards; None leaves torch's setting).
+
+Applying a pose offset. :class:`PoseOffset` ``T_delta`` is the Siamese network's motion ``D``
+(:mod:`percept.models.siamese`) for A = the bottleneck (reference) image and B = the live
+image: ``D = inv(T_HE_live) T_HE_bottleneck``, the bottleneck end-effector pose expressed in
+the live end-effector frame E. A controller reaches the bottleneck by commanding
+``T_BE_target = obs.T_BE @ off.T_delta`` (any world frame B; no receptacle pose needed);
+``off.T_delta[:3, 3]`` is the translation in metres along E's axes.
+"""
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from percept.models.checkpoint import CheckpointError, CheckpointMeta, check_input, load_model
+from percept.models.obb_keypoint import Detection
+from percept.models.preprocess import image_to_tensor, network_input, obb_mask, scale_back
+from percept.models.siamese import tq_to_pose
+
+
+@dataclass
+class Segmentation:
+    """mask: (H, W) bool, ring area (probability > 0.5); probability: (H, W) float32 in (0, 1),
+    both at the input image's own size (logits resized bilinearly from the network output)."""
+
+    mask: np.ndarray
+    probability: np.ndarray
+
+
+@dataclass
+class PoseOffset:
+    """T_delta: (4, 4) float64, the motion from the live end-effector pose to the bottleneck,
+    in the live end-effector frame E (apply as ``T_BE @ T_delta``); t: (3,) m and q: (4,)
+    unit quaternion (w, x, y, z) of the raw network output (T_delta = [R(q), t])."""
+
+    T_delta: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+
+
+@contextlib.contextmanager
+def torch_threads(n: int | None):
+    """Run a block with ``n`` torch intra-op threads (None: unchanged), restoring the old count."""
+    if n is None:
+        yield
+        return
+    old = torch.get_num_threads()
+    torch.set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(old)
+
+
+class _Predictor:
+    """Common part: the model (eval mode), its meta, sizes, preset and input checks."""
+
+    kind = ""
+
+    def __init__(self, path: str | Path, camera_preset: str, threads: int | None = None):
+        if not camera_preset:
+            raise ValueError("camera_preset: name the preset of the camera whose images this model will see")
+        self.path = Path(path)
+        self.model = load_model(self.path, expect_kind=self.kind, camera_preset=camera_preset)
+        self.meta: CheckpointMeta = self.model.meta
+        if self.meta.in_channels != 3:
+            raise CheckpointError(f"{self.path}: a {self.meta.in_channels}-channel model; the inference API "
+                                  f"feeds RGB (3 channels) only")
+        self.camera_preset = camera_preset
+        self.threads = threads
+        #: (H, W) of the camera images (the training images); (h, w) of the network input
+        self.image_size = tuple(self.meta.input_size)
+        self.network_size = tuple(self.meta.extra.get("network_input_size") or self.meta.input_size)
+
+    def prepare(self, rgb: np.ndarray, corners: np.ndarray | None = None,
+                camera_preset: str | None = None) -> torch.Tensor:
+        """(H, W, 3) RGB (uint8, or float in [0, 1]) -> the (1, 3, h, w) network input, exactly
+        as in training; ``corners`` (4, 2) px: multiply by their OBB mask first (M_ei)."""
+        x = image_to_tensor(rgb)
+        check_input(x, self.meta, camera_preset)
+        mask = None if corners is None else obb_mask(corners, *self.image_size)
+        return network_input(x, self.network_size, mask)[None]
+
+    def _scale_points(self, pts: np.ndarray) -> np.ndarray:
+        return scale_back(pts, self.network_size, self.image_size)
+
+
+class RingSegmenter(_Predictor):
+    """U-Net ring-area segmenter (a ``unet`` checkpoint)."""
+
+    kind = "unet"
+
+    def __call__(self, rgb: np.ndarray, camera_preset: str | None = None) -> Segmentation:
+        """Segment one (H, W, 3) image; returns the mask and probabilities at (H, W)."""
+        x = self.prepare(rgb, camera_preset=camera_preset)
+        with torch_threads(self.threads), torch.no_grad():
+            logits = self.model(x)  # (1, 1, h, w)
+            if tuple(logits.shape[-2:]) != self.image_size:
+                logits = F.interpolate(logits, size=self.image_size, mode="bilinear", align_corners=False)
+        p = torch.sigmoid(logits[0, 0]).numpy().astype(np.float32)
+        return Segmentation(mask=(logits[0, 0] > 0).numpy(), probability=p)
+
+
+class BoxKeypointDetector(_Predictor):
+    """Oriented box + keypoint detector (an ``obb_keypoint`` checkpoint). Detection.corners /
+    keypoints (4, 2) are pixels (u, v) of the input image itself (the resize undone);
+    visibility (4,) in {0 out of image, 1 occluded, 2 visible}; class_id indexes the
+    training dataset's classes (A1, A2, A3 for the D-sub parts); sorted by score."""
+
+    kind = "obb_keypoint"
+
+    def __call__(self, rgb: np.ndarray, score_threshold: float | None = None, max_detections: int | None = None,
+                 camera_preset: str | None = None) -> list[Detection]:
+        x = self.prepare(rgb, camera_preset=camera_preset)
+        with torch_threads(self.threads), torch.no_grad():
+            dets = self.model.decode(self.model(x), score_threshold, max_detections)[0]
+        return [Detection(d.class_id, d.score, self._scale_points(d.corners), self._scale_points(d.keypoints),
+                          d.visibility) for d in dets]
+
+
+class PoseOffsetEstimator(_Predictor):
+    """Siamese pose-offset network (a ``siamese`` checkpoint, M_ei or M_whole). ``masked``:
+    the model was trained on OBB-masked images (M_ei) and needs each image's box corners."""
+
+    kind = "siamese"
+
+    def __init__(self, path: str | Path, camera_preset: str, threads: int | None = None):
+        super().__init__(path, camera_preset, threads)
+        masked = self.meta.extra.get("masked")
+        self.masked = True if masked is None else bool(masked)  # the training default (DataConfig.masked)
+
+    def reference(self, rgb: np.ndarray, corners: np.ndarray | None = None,
+                  camera_preset: str | None = None) -> torch.Tensor:
+        """The network input of an image (the bottleneck image A, computed once, or a live B);
+        corners (4, 2) px of the receptacle's box in it: required for M_ei, ignored for M_whole."""
+        if self.masked and corners is None:
+            raise ValueError(f"{self.path}: an M_ei (OBB-masked) model needs the box corners of each image")
+        return self.prepare(rgb, corners if self.masked else None, camera_preset)
+
+    def __call__(self, reference: torch.Tensor | np.ndarray, rgb: np.ndarray, corners: np.ndarray | None = None,
+                 camera_preset: str | None = None) -> PoseOffset:
+        """The offset from the live image ``rgb`` (its box ``corners`` for M_ei) to the bottleneck
+        image ``reference`` (:meth:`reference`'s output, or an RGB image -- then unmasked, so
+        only for M_whole)."""
+        a = reference if isinstance(reference, torch.Tensor) else self.reference(reference, None, camera_preset)
+        b = self.reference(rgb, corners, camera_preset)
+        if tuple(a.shape) != tuple(b.shape):
+            raise ValueError(f"reference input of shape {tuple(a.shape)}, expected {tuple(b.shape)}")
+        with torch_threads(self.threads), torch.no_grad():
+            t, q = self.model(a, b)
+        T = tq_to_pose(t[0].double(), q[0].double()).numpy()
+        return PoseOffset(T_delta=T, t=t[0].double().numpy(), q=q[0].double().numpy())
+
+
+__all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "RingSegmenter", "Segmentation",
+           "torch_threads"]
