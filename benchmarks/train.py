@@ -11,14 +11,15 @@ For each experiment (unet_ring, obb_keypoint, siamese_ei, siamese_whole):
   over ``--steps`` steps after one warm-up step. ``samples_per_s`` counts the whole step
   (data included, as an epoch with ``num_workers=0`` does); ``compute_samples_per_s`` the
   model part alone. The data are a small dataset rendered once into ``--work`` (cached) at
-  the shipped checkpoint's image size when ``checkpoints/<experiment>.pt`` exists, else at
+  the shipped checkpoint's image size when a checkpoint of the experiment exists, else at
   the dataset config's default size; the model is the checkpoint's config or else the
   experiment's default, at the experiment's batch size.
 * ``inference``: ms per call of the inference API (:mod:`percept.perception.learned`,
   batch 1, CPU, preprocessing included) with one thread and with all threads: median and
   minimum of ``--calls`` calls (on a shared machine the minimum is the better estimate of the
   uncontended cost), on the shipped checkpoint or a freshly initialised model of the same size.
-* ``checkpoint`` (only where ``checkpoints/<experiment>.pt`` exists): its stored test
+* ``checkpoint`` (only where ``checkpoints/*.pt`` holds one of the experiment, by its
+  ``meta.extra["experiment"]`` or else the file name, e.g. ``checkpoints/unet_ring.pt``): its stored test
   metrics (``meta.test_metrics``) and shifted-split metrics (``meta.extra["shifted_metrics"]``),
   read from the file. ``--verify`` recomputes them with :func:`evaluate_checkpoint` on the
   dataset folders given by ``--data``: the folder whose meta.json checksum is the
@@ -46,6 +47,7 @@ from percept.data.format import load_meta
 from percept.data.readers import DatasetReader
 from percept.data.testing import tiny_dataset
 from percept.models import make_model, read_checkpoint, save_checkpoint
+from percept.models.base import time_inference
 from percept.models.evaluate import evaluate_checkpoint
 from percept.models.training.config import DATA_KIND, train_config_from_dict
 from percept.models.training.data import PerceptDataModule, dataset_info
@@ -75,9 +77,16 @@ def compose(experiment: str, overrides: list[str]) -> dict:
     return out
 
 
-def shipped(ckpt_dir: Path, experiment: str) -> Path | None:
-    p = ckpt_dir / f"{experiment}.pt"
-    return p if p.is_file() else None
+def shipped(ckpt_dir: Path) -> dict[str, Path]:
+    """experiment -> checkpoint file, for ``ckpt_dir/*.pt``: the experiment recorded in the
+    file's meta (``extra.experiment``, written by training), else the file's stem."""
+    out: dict[str, Path] = {}
+    for p in sorted(ckpt_dir.glob("*.pt")) if ckpt_dir.is_dir() else []:
+        exp = read_checkpoint(p)["meta"].extra.get("experiment") or p.stem
+        if exp in out:
+            raise SystemExit(f"{p} and {out[exp]} are both checkpoints of experiment {exp!r}")
+        out[str(exp)] = p
+    return out
 
 
 def bench_dataset(work: Path, kind: str, image_size: tuple[int, int] | None) -> Path:
@@ -150,7 +159,9 @@ def fresh_checkpoint(cfg, work: Path, experiment: str) -> Path:
 
 
 def time_api(path: Path, root: Path, calls: int, threads: int) -> dict:
-    """{"median", "min"} ms of one inference-API call with ``threads`` torch threads."""
+    """{"median", "min"} ms of one inference-API call with ``threads`` torch threads, and
+    ``network_only_*``: the model's forward alone on the prepared input (the API's overhead
+    is the difference: uint8 conversion, OBB mask, resize, decoding)."""
     obj = read_checkpoint(path)
     pred = PREDICTORS[obj["kind"]](path, obj["meta"].camera_preset, threads=threads)
     kind = DATA_KIND[obj["kind"]]
@@ -165,13 +176,19 @@ def time_api(path: Path, root: Path, calls: int, threads: int) -> dict:
         call = lambda: pred(rgb)  # noqa: E731
     for _ in range(3):
         call()
+    if obj["kind"] == "siamese":
+        inputs = (ref, pred.reference(rgb, corners))
+    else:
+        inputs = (pred.prepare(rgb),)
+    net = time_inference(pred.model, inputs, threads, calls)
     ts = []
     for _ in range(calls):
         t0 = time.perf_counter()
         call()
         ts.append(time.perf_counter() - t0)
     ts.sort()
-    return {"median": round(1000 * ts[len(ts) // 2], 3), "min": round(1000 * ts[0], 3)}
+    return {"median": round(1000 * ts[len(ts) // 2], 3), "min": round(1000 * ts[0], 3),
+            "network_only_median": round(net["median"], 3), "network_only_min": round(net["min"], 3)}
 
 
 def stored_metrics(path: Path) -> dict:
@@ -216,8 +233,9 @@ def main(argv: list[str] | None = None) -> dict:
     a.work.mkdir(parents=True, exist_ok=True)
     out: dict = {"threads_all": all_threads, "load_average_start": round(os.getloadavg()[0], 2), "experiments": {}}
     t_start = time.time()
+    ckpts = shipped(a.checkpoints)
     for exp in a.experiments:
-        ckpt = shipped(a.checkpoints, exp)
+        ckpt = ckpts.get(exp)
         kind = DATA_KIND[compose(exp, ["data.root=x"])["model"]["name"]]
         image_size = tuple(read_checkpoint(ckpt)["meta"].input_size) if ckpt else None
         log(f"{exp}: dataset {kind} {image_size or 'default size'}")

@@ -22,7 +22,8 @@ calls: uint8 / 255 (or a float image in [0, 1]), the OBB mask for a masked (M_ei
 model, the antialiased bilinear resize to the network input recorded in the checkpoint
 (``meta.extra["network_input_size"]``). Outputs are mapped back to the image's own pixels.
 Models run in eval mode under ``torch.no_grad`` on the CPU; ``threads`` sets the torch
-intra-op threads for each call (restored afterwards; None leaves torch's setting).
+intra-op threads before each call (process-wide and left so: see :func:`use_threads`; None
+leaves torch's setting).
 
 Applying a pose offset. :class:`PoseOffset` ``T_delta`` is the Siamese network's motion ``D``
 (:mod:`percept.models.siamese`) for A = the bottleneck (reference) image and B = the live
@@ -33,7 +34,6 @@ the live end-effector frame E. A controller reaches the bottleneck by commanding
 """
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,18 +67,12 @@ class PoseOffset:
     q: np.ndarray
 
 
-@contextlib.contextmanager
-def torch_threads(n: int | None):
-    """Run a block with ``n`` torch intra-op threads (None: unchanged), restoring the old count."""
-    if n is None:
-        yield
-        return
-    old = torch.get_num_threads()
-    torch.set_num_threads(int(n))
-    try:
-        yield
-    finally:
-        torch.set_num_threads(old)
+def use_threads(n: int | None) -> None:
+    """Set torch's (process-wide) intra-op thread count to ``n`` unless it is already (None:
+    leave it). Not restored after a call: switching the count away and back around every call
+    cost ~17 ms per call of a 3 ms U-Net on this project's 2-core machine."""
+    if n is not None and torch.get_num_threads() != int(n):
+        torch.set_num_threads(int(n))
 
 
 class _Predictor:
@@ -122,7 +116,8 @@ class RingSegmenter(_Predictor):
     def __call__(self, rgb: np.ndarray, camera_preset: str | None = None) -> Segmentation:
         """Segment one (H, W, 3) image; returns the mask and probabilities at (H, W)."""
         x = self.prepare(rgb, camera_preset=camera_preset)
-        with torch_threads(self.threads), torch.no_grad():
+        use_threads(self.threads)
+        with torch.no_grad():
             logits = self.model(x)  # (1, 1, h, w)
             if tuple(logits.shape[-2:]) != self.image_size:
                 logits = F.interpolate(logits, size=self.image_size, mode="bilinear", align_corners=False)
@@ -141,7 +136,8 @@ class BoxKeypointDetector(_Predictor):
     def __call__(self, rgb: np.ndarray, score_threshold: float | None = None, max_detections: int | None = None,
                  camera_preset: str | None = None) -> list[Detection]:
         x = self.prepare(rgb, camera_preset=camera_preset)
-        with torch_threads(self.threads), torch.no_grad():
+        use_threads(self.threads)
+        with torch.no_grad():
             dets = self.model.decode(self.model(x), score_threshold, max_detections)[0]
         return [Detection(d.class_id, d.score, self._scale_points(d.corners), self._scale_points(d.keypoints),
                           d.visibility) for d in dets]
@@ -175,11 +171,12 @@ class PoseOffsetEstimator(_Predictor):
         b = self.reference(rgb, corners, camera_preset)
         if tuple(a.shape) != tuple(b.shape):
             raise ValueError(f"reference input of shape {tuple(a.shape)}, expected {tuple(b.shape)}")
-        with torch_threads(self.threads), torch.no_grad():
+        use_threads(self.threads)
+        with torch.no_grad():
             t, q = self.model(a, b)
         T = tq_to_pose(t[0].double(), q[0].double()).numpy()
         return PoseOffset(T_delta=T, t=t[0].double().numpy(), q=q[0].double().numpy())
 
 
 __all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "RingSegmenter", "Segmentation",
-           "torch_threads"]
+           "use_threads"]

@@ -16,7 +16,7 @@ from percept.models.preprocess import image_to_tensor, obb_mask
 from percept.models.siamese import quat_to_mat
 from percept.models.training.data import PairSplit, Prepared, dataset_info
 from percept.perception.learned import (BoxKeypointDetector, PoseOffsetEstimator, RingSegmenter,
-                                        torch_threads)
+                                        use_threads)
 
 torch.set_num_threads(1)
 SMALL = {"unet": {"base_channels": 2}, "obb_keypoint": {"width": 4},
@@ -185,12 +185,13 @@ def test_wrong_kind_preset_size_and_corrupt_file_raise_clear_errors(roots, tmp_p
         RingSegmenter(bad, preset)
 
 
-def test_threads_option_sets_and_restores(roots, tmp_path):
-    before = torch.get_num_threads()
-    with torch_threads(2):
-        assert torch.get_num_threads() == 2
-    assert torch.get_num_threads() == before
+def test_threads_option_sets_the_thread_count(roots, tmp_path):
     root = roots["ring_seg"]
-    seg = RingSegmenter(checkpoint(tmp_path / "u.pt", "unet", root), dataset_info(root)["camera_preset"], threads=1)
-    seg(rgb_of(root, "ring_seg"))
-    assert torch.get_num_threads() == before
+    seg = RingSegmenter(checkpoint(tmp_path / "u.pt", "unet", root), dataset_info(root)["camera_preset"], threads=2)
+    try:
+        seg(rgb_of(root, "ring_seg"))
+        assert torch.get_num_threads() == 2
+        use_threads(None)
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(1)
