@@ -234,6 +234,7 @@ def main(argv: list[str] | None = None) -> dict:
     out: dict = {"threads_all": all_threads, "load_average_start": round(os.getloadavg()[0], 2), "experiments": {}}
     t_start = time.time()
     ckpts = shipped(a.checkpoints)
+    threads_before = torch.get_num_threads()  # the API calls below set it process-wide
     for exp in a.experiments:
         ckpt = ckpts.get(exp)
         kind = DATA_KIND[compose(exp, ["data.root=x"])["model"]["name"]]
@@ -257,6 +258,7 @@ def main(argv: list[str] | None = None) -> dict:
             if a.verify:
                 rec["checkpoint"]["verified"] = verify(ckpt, list(a.data))
         out["experiments"][exp] = rec
+        torch.set_num_threads(threads_before)
     out["wall_s"] = round(time.time() - t_start, 1)
     out["load_average_end"] = round(os.getloadavg()[0], 2)
     print(json.dumps(out, sort_keys=True))

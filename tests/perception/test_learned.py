@@ -195,3 +195,34 @@ def test_threads_option_sets_the_thread_count(roots, tmp_path):
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(1)
+
+
+@pytest.mark.slow
+def test_benchmark_reads_and_verifies_a_checkpoint(tmp_path, capsys):
+    """benchmarks/train.py on one experiment: its last stdout line is the JSON it returns,
+    the stored metrics are read back from the file and --verify recomputes the test split."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    from percept.models.evaluate import evaluate_checkpoint
+
+    spec = importlib.util.spec_from_file_location("bench_train", Path(__file__).parents[2] / "benchmarks" / "train.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    work, ck = tmp_path / "work", tmp_path / "ck"
+    root = bench.bench_dataset(work, "ring_seg", None)
+    info = dataset_info(root)
+    torch.manual_seed(0)
+    path = save_checkpoint(ck / "seg.pt", make_model("unet", base_channels=2), {
+        "camera_preset": info["camera_preset"], "input_size": list(info["image_size"]), "dataset_checksum": info["checksum"],
+        "test_metrics": {"iou": 0.25}, "extra": {"experiment": "unet_ring", "network_input_size": [64, 96],
+                                                 "shifted_metrics": {"iou": 0.125}}})
+    out = bench.main(["--experiments", "unet_ring", "--steps", "1", "--calls", "2", "--checkpoints", str(ck),
+                      "--work", str(work), "--verify", "--data", str(root)])
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1]) == json.loads(json.dumps(out))
+    rec = out["experiments"]["unet_ring"]
+    assert rec["checkpoint"]["test"] == {"iou": 0.25} and rec["checkpoint"]["shifted"] == {"iou": 0.125}
+    assert rec["checkpoint"]["verified"]["test"] == evaluate_checkpoint(path, root, split="test")
+    assert rec["train"]["network_input"] == [64, 96] and rec["train"]["samples_per_s"] > 0
+    assert rec["inference_ms"]["model"] == "shipped" and rec["inference_ms"]["1_threads"]["min"] > 0
