@@ -6,7 +6,7 @@ and the camera preset the caller will feed it::
     seg = RingSegmenter("checkpoints/unet_ring.pt", camera_preset="d435_wrist")
     det = BoxKeypointDetector("checkpoints/obb_keypoint.pt", camera_preset="d435_wrist")
     pose = PoseOffsetEstimator("checkpoints/siamese_ei.pt", camera_preset="d435_wrist")
-    rgb = obs.images["hand"].rgb                       # (H, W, 3) uint8 of an Observation
+    rgb = observation_rgb(obs, "hand")                 # (H, W, 3) uint8 of an Observation
     ring = seg(rgb)                                    # Segmentation: mask (H, W) bool, probability
     boxes = det(rgb)                                   # [Detection], pixels of rgb itself
     ref = pose.reference(rgb_bottleneck, corners_bottleneck)   # once, at the taught pose
@@ -45,6 +45,7 @@ from percept.models.checkpoint import CheckpointError, CheckpointMeta, check_inp
 from percept.models.obb_keypoint import Detection
 from percept.models.preprocess import image_to_tensor, network_input, obb_mask, scale_back
 from percept.models.siamese import tq_to_pose
+from percept.sim.observation import Observation
 
 
 @dataclass
@@ -65,6 +66,17 @@ class PoseOffset:
     T_delta: np.ndarray
     t: np.ndarray
     q: np.ndarray
+
+
+def observation_rgb(obs: Observation, camera: str) -> np.ndarray:
+    """The (H, W, 3) uint8 RGB image of ``camera`` in an Observation (what the predictors take);
+    a missing camera or a camera rendered without colour raises ValueError naming it."""
+    if camera not in obs.images:
+        raise ValueError(f"no camera {camera!r} in the observation; cameras: {sorted(obs.images)}")
+    rgb = obs.images[camera].rgb
+    if rgb is None:
+        raise ValueError(f"camera {camera!r} gives no RGB image (depth only)")
+    return rgb
 
 
 def use_threads(n: int | None) -> None:
@@ -179,4 +191,4 @@ class PoseOffsetEstimator(_Predictor):
 
 
 __all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "RingSegmenter", "Segmentation",
-           "use_threads"]
+           "observation_rgb", "use_threads"]

@@ -16,7 +16,8 @@ from percept.models.preprocess import image_to_tensor, obb_mask
 from percept.models.siamese import quat_to_mat
 from percept.models.training.data import PairSplit, Prepared, dataset_info
 from percept.perception.learned import (BoxKeypointDetector, PoseOffsetEstimator, RingSegmenter,
-                                        use_threads)
+                                        observation_rgb, use_threads)
+from percept.sim.observation import CameraImage, Observation
 
 torch.set_num_threads(1)
 SMALL = {"unet": {"base_channels": 2}, "obb_keypoint": {"width": 4},
@@ -195,6 +196,32 @@ def test_threads_option_sets_the_thread_count(roots, tmp_path):
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(1)
+
+
+def test_observation_rgb_names_the_camera():
+    rgb = np.zeros((4, 5, 3), np.uint8)
+    obs = Observation(t=0.0, T_BE=np.eye(4), wrench=np.zeros(6), gripper_width=0.0,
+                      images={"hand": CameraImage(rgb, None), "depth_cam": CameraImage(None, np.zeros((4, 5)))},
+                      calib={}, T_BH_prior=np.eye(4))
+    assert observation_rgb(obs, "hand") is rgb
+    with pytest.raises(ValueError, match=r"no camera 'front'.*\['depth_cam', 'hand'\]"):
+        observation_rgb(obs, "front")
+    with pytest.raises(ValueError, match="'depth_cam' gives no RGB"):
+        observation_rgb(obs, "depth_cam")
+
+
+def test_importing_the_api_loads_neither_mujoco_nor_lightning():
+    """Controllers import this module; it must stay free of the simulator and the trainer."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys, percept.perception.learned; "
+            "print(sorted(m for m in ('mujoco', 'trimesh', 'lightning', 'hydra') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         cwd=Path(__file__).parents[2])
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
 
 
 @pytest.mark.slow
