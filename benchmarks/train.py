@@ -1,6 +1,6 @@
 """Perception-model benchmark: training throughput, inference time, shipped-checkpoint metrics.
 
-    python benchmarks/train.py [--steps 5] [--calls 30] [--checkpoints checkpoints]
+    python benchmarks/train.py [--steps 3] [--calls 30] [--checkpoints checkpoints]
                                [--verify --data datasets/ring_seg datasets/ring_seg_shifted ...]
 
 For each experiment (unet_ring, obb_keypoint, siamese_ei, siamese_whole):
@@ -26,8 +26,10 @@ For each experiment (unet_ring, obb_keypoint, siamese_ei, siamese_whole):
   checkpoint's training dataset gives ``split=test``, a folder of the same kind whose
   dataset name ends in ``_shifted`` gives the shifted split (all of it).
 
-Progress goes to stderr; the last line of stdout is one JSON object. The default run takes
-about a minute on two cores (most of it rendering the small datasets the first time).
+Progress goes to stderr; the last line of stdout is one JSON object. The default run took 1.5-2.5
+minutes on this project's two shared cores (load average 3-5 beside a background training),
+about 40 s of it rendering the small datasets the first time; figures taken on a loaded
+machine are lower bounds of throughput, and its all-threads times are dominated by contention.
 """
 from __future__ import annotations
 
@@ -47,7 +49,6 @@ from percept.data.format import load_meta
 from percept.data.readers import DatasetReader
 from percept.data.testing import tiny_dataset
 from percept.models import make_model, read_checkpoint, save_checkpoint
-from percept.models.base import time_inference
 from percept.models.evaluate import evaluate_checkpoint
 from percept.models.training.config import DATA_KIND, train_config_from_dict
 from percept.models.training.data import PerceptDataModule, dataset_info
@@ -158,37 +159,43 @@ def fresh_checkpoint(cfg, work: Path, experiment: str) -> Path:
     return save_checkpoint(work / f"fresh_{experiment}.pt", model, meta)
 
 
-def time_api(path: Path, root: Path, calls: int, threads: int) -> dict:
-    """{"median", "min"} ms of one inference-API call with ``threads`` torch threads, and
+def _time(fn, calls: int, budget_s: float) -> dict:
+    """{"median", "min"} ms and n of up to ``calls`` calls of ``fn`` (after 3 warm-up calls),
+    stopping early once ``budget_s`` seconds are spent (a contended machine can make one
+    call take half a second)."""
+    for _ in range(3):
+        fn()
+    ts: list[float] = []
+    t_end = time.perf_counter() + budget_s
+    while len(ts) < calls and (len(ts) < 3 or time.perf_counter() < t_end):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    ts.sort()
+    return {"median": round(1000 * ts[len(ts) // 2], 3), "min": round(1000 * ts[0], 3), "n": len(ts)}
+
+
+def time_api(path: Path, root: Path, calls: int, threads: int, budget_s: float = 3.0) -> dict:
+    """{"median", "min", "n"} ms of one inference-API call with ``threads`` torch threads, and
     ``network_only_*``: the model's forward alone on the prepared input (the API's overhead
     is the difference: uint8 conversion, OBB mask, resize, decoding)."""
     obj = read_checkpoint(path)
     pred = PREDICTORS[obj["kind"]](path, obj["meta"].camera_preset, threads=threads)
-    kind = DATA_KIND[obj["kind"]]
-    s = DatasetReader(root, kind=kind)[0]
+    reader = DatasetReader(root, kind=DATA_KIND[obj["kind"]])
+    s, s_ref = reader[0], reader[1]
     rgb = s["rgb"]
     if obj["kind"] == "siamese":
         corners = s["corners_uv"] if pred.masked else None
-        ref = pred.reference(DatasetReader(root, kind=kind)[1]["rgb"], DatasetReader(root, kind=kind)[1]["corners_uv"]
-                             if pred.masked else None)
+        ref = pred.reference(s_ref["rgb"], s_ref["corners_uv"] if pred.masked else None)
         call = lambda: pred(ref, rgb, corners)  # noqa: E731
-    else:
-        call = lambda: pred(rgb)  # noqa: E731
-    for _ in range(3):
-        call()
-    if obj["kind"] == "siamese":
         inputs = (ref, pred.reference(rgb, corners))
     else:
+        call = lambda: pred(rgb)  # noqa: E731
         inputs = (pred.prepare(rgb),)
-    net = time_inference(pred.model, inputs, threads, calls)
-    ts = []
-    for _ in range(calls):
-        t0 = time.perf_counter()
-        call()
-        ts.append(time.perf_counter() - t0)
-    ts.sort()
-    return {"median": round(1000 * ts[len(ts) // 2], 3), "min": round(1000 * ts[0], 3),
-            "network_only_median": round(net["median"], 3), "network_only_min": round(net["min"], 3)}
+    api = _time(call, calls, budget_s)  # the API sets the thread count itself
+    with torch.no_grad():
+        net = _time(lambda: pred.model(*inputs), calls, budget_s)
+    return {**api, "network_only_median": net["median"], "network_only_min": net["min"]}
 
 
 def stored_metrics(path: Path) -> dict:
@@ -219,7 +226,7 @@ def verify(path: Path, data: list[Path]) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--experiments", nargs="+", default=list(EXPERIMENTS), choices=EXPERIMENTS)
-    ap.add_argument("--steps", type=int, default=5, help="timed training steps per experiment")
+    ap.add_argument("--steps", type=int, default=3, help="timed training steps per experiment")
     ap.add_argument("--calls", type=int, default=30, help="timed inference calls per model and thread count")
     ap.add_argument("--checkpoints", type=Path, default=ROOT / "checkpoints")
     ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "percept_bench_train",
