@@ -89,7 +89,7 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
     run, out = Path(run), Path(out)
     src = run / "model.pt"
     size_mb = src.stat().st_size / 2**20
-    if size_mb > max_mb:
+    if size_mb > max_mb:  # checked again on the shipped file below
         raise ValueError(f"{src}: {size_mb:.1f} MB is over the {max_mb} MB a shipped checkpoint may take")
     model = load_model(src)
     meta = model.meta
@@ -100,6 +100,12 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
     shutil.copyfile(src, dst)
     plot = plot_curve(t, v, metric, f"{name}: validation {metric}", out / f"{name}_val.png")
     shifted_metrics = evaluate_checkpoint(dst, shifted) if shifted else {}
+    if shifted_metrics:  # stored in the shipped file too (benchmarks/train.py reads them back)
+        from percept.models.checkpoint import save_checkpoint
+
+        meta.extra["shifted_metrics"] = {k: float(v) for k, v in shifted_metrics.items()}
+        meta.extra["shifted_data"] = str(shifted)
+        save_checkpoint(dst, model, meta)
     cfg_text = (run / "config.yaml").read_text() if (run / "config.yaml").is_file() else ""
     data_root = next((ln.split(":", 1)[1].strip() for ln in cfg_text.splitlines()
                       if ln.strip().startswith("root:")), None)

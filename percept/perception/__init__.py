@@ -19,4 +19,9 @@ The DLR visual-tactile particle filter (moving hole):
 * :mod:`percept.perception.particle_filter`: constant-velocity + bridge-test propagation,
   tactile / visual log-likelihoods, systematic resampling;
 * :mod:`percept.perception.blob`: the OpenCV blob detector behind the visual likelihood.
+
+Learned perception, the one inference API over the trained checkpoints:
+
+* :mod:`percept.perception.learned`: ``RingSegmenter``, ``BoxKeypointDetector``,
+  ``PoseOffsetEstimator`` (preprocessing shared with training, :mod:`percept.models.preprocess`).
 """

@@ -22,7 +22,8 @@ def run(tmp_path_factory):
 def test_card_copies_the_checkpoint_and_states_its_figures(run, tmp_path):
     out_dir, root = run
     card = write_card(out_dir, "unet_tiny", shifted=str(root), out=tmp_path)
-    assert load_model(tmp_path / "unet_tiny.pt").kind == "unet"
+    shipped = load_model(tmp_path / "unet_tiny.pt")
+    assert shipped.kind == "unet" and set(shipped.meta.extra["shifted_metrics"]) >= {"iou", "dice"}
     assert (tmp_path / "unet_tiny_val.png").stat().st_size > 1000
     text = card.read_text()
     assert "pytest unet_ring" in text and "ring_seg" in text and "## Shifted split" in text
