@@ -75,9 +75,12 @@ def _dataset_line(root: str | None) -> str:
     if not root or not (Path(root) / "meta.json").is_file():
         return f"`{root}` (meta.json not found here)"
     meta = json.loads((Path(root) / "meta.json").read_text())
-    cfg = meta.get("config", {})
     cam = meta.get("camera", {})
-    return (f"`{root}`: kind {meta.get('kind')}, n = {cfg.get('n', meta.get('n'))}, seed {cfg.get('seed')}, "
+    try:
+        root = str(Path(root).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        pass
+    return (f"`{root}`: kind {meta.get('kind')}, n = {meta.get('counts', {}).get('samples')}, seed {meta.get('seed')}, "
             f"camera preset {cam.get('preset')} at {meta['intrinsics']['width']}x{meta['intrinsics']['height']}")
 
 

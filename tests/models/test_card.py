@@ -26,7 +26,7 @@ def test_card_copies_the_checkpoint_and_states_its_figures(run, tmp_path):
     assert shipped.kind == "unet" and set(shipped.meta.extra["shifted_metrics"]) >= {"iou", "dice"}
     assert (tmp_path / "unet_tiny_val.png").stat().st_size > 1000
     text = card.read_text()
-    assert "pytest unet_ring" in text and "ring_seg" in text and "## Shifted split" in text
+    assert "pytest unet_ring" in text and "kind ring_seg, n = 8, seed 0" in text and "## Shifted split" in text
     t, v, how = read_val_curve(out_dir, "val/iou")
     assert len(t) == len(v) == 2 and how.startswith("measured") and t[0] < t[1]
     assert f"| iou | " in text
