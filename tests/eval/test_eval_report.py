@@ -28,7 +28,7 @@ def test_records_keep_the_true_error_per_controller_iteration():
 
 def test_trace_plots_one_figure_per_cell_with_successes_and_failures_apart(tmp_path):
     recs = []
-    for c in range(12):  # more cells than tab10 has colours
+    for c in range(2):  # one figure per cell (colour uniqueness beyond tab10 is checked below)
         for ep in range(4):
             t = {"true_lateral_error_mm": [5.0, 3.0, 1.0 + ep], "believed_lateral_error_mm": [4.0, 2.0, 0.5],
                  "true_depth_remaining_mm": [30.0, 10.0, 0.0]}
@@ -36,7 +36,7 @@ def test_trace_plots_one_figure_per_cell_with_successes_and_failures_apart(tmp_p
     recs.append(_rec(task="all_ok", trace=t))  # a cell without failures: its failure panels stay empty
     cells = summarize(recs)
     paths = plot_traces(recs, cells, tmp_path)
-    assert len(paths) == 13 and len({p.name for p in paths}) == 13
+    assert len(paths) == 3 and len({p.name for p in paths}) == 3
     assert all(p.exists() and p.stat().st_size > 1000 for p in paths)
     assert len(set(colors(25))) == 25 and len(set(colors(12))) == 12
 

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import pytest
 
-from percept.data.testing import tiny_dataset
 from percept.models import load_model
 from percept.models.card import read_val_curve, write_card
 from percept.models.training.run import train
@@ -12,9 +11,9 @@ from test_train import config  # noqa: E402  (the tiny-run config of tests/model
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
+def run(tmp_path_factory, tiny_ring):
     base = tmp_path_factory.mktemp("card")
-    root = tiny_dataset("ring_seg", base)
+    root = tiny_ring
     res = train(config("unet_ring", root, base / "run", "trainer.max_epochs=2"))
     return res.out, root
 

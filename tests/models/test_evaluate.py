@@ -23,9 +23,9 @@ KIND = {"unet": "ring_seg", "obb_keypoint": "obb_keypoints", "siamese": "pose_pa
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory):
+def trained(tmp_path_factory, tiny_roots):
     base = tmp_path_factory.mktemp("eval")
-    roots = {k: tiny_dataset(k, base) for k in ("ring_seg", "obb_keypoints", "pose_pairs")}
+    roots = tiny_roots
     ckpts = {}
     for name, cfg in SMALL.items():
         tc = train_config_from_dict({

@@ -5,7 +5,6 @@ import torch
 from torch.utils.data import DataLoader
 
 from percept.data import ObbKeypointDataset, PosePairDataset
-from percept.data.testing import tiny_dataset
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import euler_xyz_to_mat
 from percept.models import make_model
@@ -15,9 +14,8 @@ from models_helpers import outputs_from_targets
 
 
 @pytest.fixture(scope="module")
-def roots(tmp_path_factory):
-    base = tmp_path_factory.mktemp("tiny")
-    return {k: tiny_dataset(k, base) for k in ("obb_keypoints", "pose_pairs")}
+def roots(tiny_roots):
+    return tiny_roots
 
 
 def test_detector_targets_round_trip_on_dataset_labels(roots):

@@ -10,7 +10,6 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from percept.data.testing import tiny_dataset
 from percept.models import load_model
 from percept.models.training.config import train_config_from_dict
 from percept.models.training.data import PerceptDataModule, pair_images, split_indices
@@ -27,9 +26,8 @@ SMALL = {"unet_ring": ["model.base_channels=2"], "obb_keypoint": ["model.width=4
 
 
 @pytest.fixture(scope="module")
-def roots(tmp_path_factory):
-    base = tmp_path_factory.mktemp("tiny")
-    return {k: tiny_dataset(k, base) for k in ("ring_seg", "obb_keypoints", "pose_pairs")}
+def roots(tiny_roots):
+    return tiny_roots
 
 
 def composed(experiment: str, overrides: list[str]) -> dict:

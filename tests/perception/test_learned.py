@@ -10,7 +10,6 @@ from torch.utils.data import Subset
 
 from percept.data.datasets import ObbKeypointDataset, PosePairDataset, RingSegDataset
 from percept.data.readers import DatasetReader
-from percept.data.testing import tiny_dataset
 from percept.models import CheckpointError, make_model, save_checkpoint
 from percept.models.preprocess import image_to_tensor, obb_mask
 from percept.models.siamese import quat_to_mat
@@ -25,9 +24,8 @@ SMALL = {"unet": {"base_channels": 2}, "obb_keypoint": {"width": 4},
 
 
 @pytest.fixture(scope="module")
-def roots(tmp_path_factory):
-    base = tmp_path_factory.mktemp("tiny")
-    return {k: tiny_dataset(k, base) for k in ("ring_seg", "obb_keypoints", "pose_pairs")}
+def roots(tiny_roots):
+    return tiny_roots
 
 
 def checkpoint(path, kind, root, network_size=None, masked=None, **cfg):
@@ -210,6 +208,7 @@ def test_observation_rgb_names_the_camera():
         observation_rgb(obs, "depth_cam")
 
 
+@pytest.mark.slow  # a fresh interpreter; tests/test_layers.py checks the layer rule itself
 def test_importing_the_api_loads_neither_mujoco_nor_lightning():
     """Controllers import this module; it must stay free of the simulator and the trainer."""
     import subprocess
