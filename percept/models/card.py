@@ -23,6 +23,7 @@ from pathlib import Path
 import torch
 
 from percept.models.checkpoint import load_model
+from percept.strict import to_plain
 from percept.util.io import write_text_atomic
 
 #: the validation metric each kind's best checkpoint is chosen by (training/modules.py)
@@ -117,7 +118,7 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
 
 {note}
 
-- **Model**: `{model.kind}` ({n_params:,} parameters), config `{json.dumps(model.config if isinstance(model.config, dict) else getattr(model.config, '__dict__', str(model.config)), default=str)}`
+- **Model**: `{model.kind}` ({n_params:,} parameters), config `{json.dumps(to_plain(model.config), default=str)}`
 - **Input**: camera preset `{meta.camera_preset}`, {meta.input_size[0]} x {meta.input_size[1]} px (H x W), {meta.in_channels} channels
 - **Training data**: {_dataset_line(data_root)}; dataset checksum `{meta.dataset_checksum[:16]}...`
 - **Command**: `{meta.training_command}`
