@@ -108,8 +108,10 @@ def train_config(experiment: str, root: Path, ckpt: Path | None):
     if ckpt is not None:
         obj = read_checkpoint(ckpt)
         values["model"] = {"name": obj["kind"], **obj["config"]}
-        size = obj["meta"].extra.get("network_input_size")
-        if size:
+        size, crop = obj["meta"].extra.get("network_input_size"), obj["meta"].extra.get("crop")
+        if crop:
+            values["data"]["crop"] = list(crop)
+        elif size:
             values["data"]["image_size"] = list(size)
     return train_config_from_dict({**values, "command": "benchmarks/train.py"})
 
@@ -155,7 +157,8 @@ def fresh_checkpoint(cfg, work: Path, experiment: str) -> Path:
         kw["input_size"] = tuple(size)
     model = make_model(cfg.model_name, **kw)
     meta = {"camera_preset": info["camera_preset"], "input_size": list(info["image_size"]),
-            "extra": {"network_input_size": list(size), "masked": cfg.data.masked if cfg.model_name == "siamese" else None}}
+            "extra": {"network_input_size": list(size), "masked": cfg.data.masked if cfg.model_name == "siamese" else None,
+                      "crop": list(cfg.data.crop) if cfg.data.crop else None}}
     return save_checkpoint(work / f"fresh_{experiment}.pt", model, meta)
 
 

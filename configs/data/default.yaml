@@ -1,6 +1,7 @@
 # Data of a training run (percept/models/training/config.py, DataConfig); null = that default.
 root: ???            # the dataset folder, e.g. datasets/ring_seg (made by generate.py)
 image_size: null     # [H, W] network input; null = the dataset's size rounded to the model's multiple
+crop: null           # pose_pairs: [h, w] crop at full resolution around image A's box (no resize)
 batch_size: null
 num_workers: null
 val_fraction: null   # split by source image (pose_pairs: pairs inside each split)

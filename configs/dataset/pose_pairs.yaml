@@ -8,7 +8,7 @@ name: pose_pairs
 parts: null
 camera:
   preset: null
-  scale: null          # -> 256 x 192
+  scale: null          # 1.0 -> 640 x 480 (the fine stage needs the resolution)
   width: null          # null: scale x native width; set both to render another size
   height: null
 appearance:            # percept/sim/randomize.py, the same as evaluation episodes
@@ -29,6 +29,8 @@ bottleneck_yaw_deg: null
 trans_range: null                    # +- along the bottleneck E frame's x, y, z, m
 rot_range_deg: null                  # +- roll (x), pitch (y), yaw (z), degrees
 distractor_fraction: null
+near_fraction: null       # fraction of images perturbed only within near_range (the last servo steps)
+near_range: null          # +- x, y, z (m), roll, pitch, yaw (deg)
 receptacle_xy: null
 seg_mask: null             # also store the rendered instance mask
 visibility_tol: null

@@ -105,7 +105,8 @@ class PosePairDataset(_Base):
     Pair p of group g (images idx_g, N_g of them) is (A, B) = (idx_g[r // N_g], idx_g[r % N_g])
     with r = p - first pair of g. Returns: image_a, image_b (3, H, W); mask_a, mask_b
     (1, H, W); T_delta (4, 4) float32 = T_A @ inv(T_B); delta_t (3,) its translation (m);
-    delta_q (4,) its rotation as a unit quaternion (w, x, y, z), w >= 0; class_id () int64;
+    delta_q (4,) its rotation as a unit quaternion (w, x, y, z), w >= 0; corners_a, corners_b
+    (4, 2) float32 px, the box corners of each image; class_id () int64;
     index_a, index_b () int64 sample indices.
     """
 
@@ -155,5 +156,6 @@ class PosePairDataset(_Base):
         img_b, mask_b = self._img(sb)
         out = {"image_a": img_a, "image_b": img_b, "mask_a": mask_a, "mask_b": mask_b,
                "T_delta": _f32(T), "delta_t": _f32(T[:3, 3]), "delta_q": _f32(q),
+               "corners_a": _f32(sa["corners_uv"]), "corners_b": _f32(sb["corners_uv"]),
                "class_id": torch.tensor(int(sa["class_id"])), "index_a": torch.tensor(a), "index_b": torch.tensor(b)}
         return self._finish(out)

@@ -35,15 +35,20 @@ from percept.geometry.so3 import euler_xyz_to_mat, rot_z
 
 @dataclass
 class PosePairsConfig(KindConfig):
-    """camera: the D435-like wrist camera at 256 x 192. bottleneck_height: lift of the bottleneck above the seated pose, m. bottleneck_yaw_deg:
+    """camera: the D435-like wrist camera at its native 640 x 480 (0.33-0.45 mm per pixel on the
+    receptacle at the bottleneck; at 256 x 192 it would be over 1 mm: the resolution the
+    sub-millimetre fine stage needs, the Siamese net then works on a crop). bottleneck_height: lift of the bottleneck above the seated pose, m. bottleneck_yaw_deg:
     end-effector yaw about H's z at the bottleneck. trans_range: +- (x, y, z) perturbation,
     m. rot_range_deg: +- (roll x, pitch y, yaw z), degrees. distractor_fraction: fraction of
     each part's images with distractors (spread evenly over the sample index).
+    near_fraction: fraction of the images (drawn per image) whose perturbation is drawn in
+    ``near_range`` (+- x, y, z m, roll, pitch, yaw deg) instead, so that the training pairs
+    also cover the last servo iterations, within a millimetre and a degree of the bottleneck.
     receptacle_xy: +- range of the receptacle's table position, m. seg_mask: also store
     the receptacle's rendered instance mask. visibility_tol: occlusion tolerance, m."""
 
     parts: list[str] = field(default_factory=lambda: ["dsub_a1", "dsub_a2", "dsub_a3"])
-    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.4))
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=1.0))
     depth: bool = False
     distractors: tuple[int, int] = (2, 8)
     bottleneck_height: float = 0.12
@@ -51,6 +56,8 @@ class PosePairsConfig(KindConfig):
     trans_range: tuple[float, float, float] = (0.005, 0.005, 0.010)
     rot_range_deg: tuple[float, float, float] = (10.0, 5.0, 5.0)
     distractor_fraction: float = 0.5
+    near_fraction: float = 0.0
+    near_range: tuple[float, float, float, float, float, float] = (0.001, 0.001, 0.001, 1.0, 1.0, 1.0)
     receptacle_xy: tuple[float, float] = (0.15, 0.1)
     seg_mask: bool = False
     visibility_tol: float = 0.003
@@ -59,6 +66,10 @@ class PosePairsConfig(KindConfig):
         super().__post_init__()
         if not 0 <= self.distractor_fraction <= 1:
             raise ValueError("distractor_fraction must be in [0, 1]")
+        if not 0 <= self.near_fraction <= 1:
+            raise ValueError("near_fraction must be in [0, 1]")
+        if len(self.near_range) != 6 or min(self.near_range) < 0:
+            raise ValueError("near_range must be 6 values >= 0: x, y, z (m), roll, pitch, yaw (deg)")
 
 
 from percept.sim.parts.poses import bottleneck_pose  # noqa: E402  (moved to percept.sim.parts)
@@ -104,8 +115,11 @@ class PosePairsGenerator(PartsGenerator):
         cid, w = self.world_for(index)
         x, y = rng.uniform(-1, 1, 2) * cfg.receptacle_xy
         T_BH = pose_xy_yaw(x, y, w.scene.rest_z, rng.uniform(-np.pi, np.pi))
-        dt = rng.uniform(-1, 1, 3) * cfg.trans_range
-        dr = np.deg2rad(rng.uniform(-1, 1, 3) * cfg.rot_range_deg)
+        t_range, r_range = np.asarray(cfg.trans_range), np.asarray(cfg.rot_range_deg)
+        if cfg.near_fraction > 0 and rng.uniform() < cfg.near_fraction:  # no draw when off: old datasets stay
+            t_range, r_range = np.asarray(cfg.near_range[:3]), np.asarray(cfg.near_range[3:])
+        dt = rng.uniform(-1, 1, 3) * t_range
+        dr = np.deg2rad(rng.uniform(-1, 1, 3) * r_range)
         P = make_pose(euler_xyz_to_mat(*dr), dt)
         T_HE = self.T_HE_star[cid] @ P
         T_BE = T_BH @ T_HE

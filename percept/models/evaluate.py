@@ -59,7 +59,7 @@ def _dataset(model, info: dict, root: str, split: str, max_pairs: int):
         base = eval_pairs(PairSplit(root, images, apply_mask=masked), max_pairs, [0, 7])
     else:
         base = Subset(DATASETS[kind](root), images.tolist())
-    return Prepared(base, size, None, masked), size
+    return Prepared(base, size, None, masked, crop=bool(meta.extra.get("crop"))), size
 
 
 def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "all", batch_size: int = 16,

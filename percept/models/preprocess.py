@@ -11,6 +11,10 @@ these functions, so a model sees at run time exactly what it saw in training:
    resizing -- the order of the ``pose_pairs`` dataset.
 3. :func:`resize_image`: to the network input (h, w) by bilinear interpolation with
    antialiasing (``align_corners=False``); masks nearest. No resize when the sizes agree.
+   Or, for a Siamese model trained with ``data.crop`` (h, w): no resize but a crop of the
+   full-resolution image, the same window in both images of a pair, placed on the reference
+   image A's box (:func:`crop_window`, :func:`crop_image`): the detail a sub-millimetre offset
+   needs (0.33-0.45 mm per pixel at the bottleneck at 640 x 480) at a small input.
 
 Pixel coordinates (u right, v down, pixel (v, u) covering [u, u+1) x [v, v+1)) scale by
 ``size / original`` under this resize (:func:`resize_sample` scales labels that way), so
@@ -69,6 +73,42 @@ def network_input(image: torch.Tensor, size: tuple[int, int], mask: torch.Tensor
     return resize_image(image, size)
 
 
+def crop_window(corners: np.ndarray, crop: tuple[int, int], image_size: tuple[int, int]) -> tuple[int, int]:
+    """Top-left pixel (row, col) of the crop (h, w) centred on the mean of ``corners`` (4, 2) px
+    (u, v), rounded to whole pixels (a crop moves no pixel: sub-pixel detail is kept) and kept
+    inside the image (H, W)."""
+    (h, w), (H, W) = (int(crop[0]), int(crop[1])), (int(image_size[0]), int(image_size[1]))
+    if h > H or w > W:
+        raise ValueError(f"crop {h}x{w} px is larger than the {H}x{W} image")
+    c = np.asarray(corners, np.float64).reshape(-1, 2).mean(0)
+    if not np.all(np.isfinite(c)):
+        raise ValueError("crop_window: box corners are not finite")
+    row = int(np.clip(np.floor(c[1] - h / 2 + 0.5), 0, H - h))
+    col = int(np.clip(np.floor(c[0] - w / 2 + 0.5), 0, W - w))
+    return row, col
+
+
+def crop_image(x: torch.Tensor, window: tuple[int, int], crop: tuple[int, int]) -> torch.Tensor:
+    """(C, H, W) -> (C, h, w): the pixels of ``crop`` (h, w) at top-left ``window`` (row, col)."""
+    r, c = int(window[0]), int(window[1])
+    return x[..., r:r + int(crop[0]), c:c + int(crop[1])]
+
+
+def crop_pair(s: dict, crop: tuple[int, int]) -> dict:
+    """Crop image_a / image_b and mask_a / mask_b of one pose_pairs sample in place, all at the
+    window of image A's box (``corners_a``); the corners are shifted into the crop."""
+    window = crop_window(s["corners_a"].numpy(), crop, tuple(s["image_a"].shape[-2:]))
+    for k in ("image_a", "image_b", "mask_a", "mask_b"):
+        if k in s:
+            s[k] = crop_image(s[k], window, crop)
+    shift = torch.tensor([window[1], window[0]], dtype=torch.float32)
+    for k in ("corners_a", "corners_b"):
+        if k in s:
+            s[k] = s[k] - shift
+    s["window"] = torch.tensor(window)
+    return s
+
+
 def resize_sample(s: dict, size: tuple[int, int]) -> dict:
     """Resize the images / masks of one dataset sample to ``size`` (H, W) in place; scale its
     pixel labels (corners, keypoints) by ``size / original``. Returns the sample."""
@@ -100,5 +140,5 @@ def round_size(size: tuple[int, int], multiple: int) -> tuple[int, int]:
     return tuple(max(multiple, int(round(v / multiple)) * multiple) for v in size)
 
 
-__all__ = ["image_to_tensor", "network_input", "obb_mask", "resize_image", "resize_sample", "round_size",
+__all__ = ["crop_image", "crop_pair", "crop_window", "image_to_tensor", "network_input", "obb_mask", "resize_image", "resize_sample", "round_size",
            "scale_back"]

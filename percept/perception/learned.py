@@ -43,7 +43,7 @@ from torch.nn import functional as F
 
 from percept.models.checkpoint import CheckpointError, CheckpointMeta, check_input, load_model
 from percept.models.obb_keypoint import Detection
-from percept.models.preprocess import image_to_tensor, network_input, obb_mask, scale_back
+from percept.models.preprocess import crop_image, crop_window, image_to_tensor, network_input, obb_mask, scale_back
 from percept.models.siamese import tq_to_pose
 from percept.sim.observation import Observation
 
@@ -155,9 +155,22 @@ class BoxKeypointDetector(_Predictor):
                           d.visibility) for d in dets]
 
 
+@dataclass
+class Reference:
+    """The bottleneck (reference) image A prepared once: ``input`` (1, 3, h, w), the network
+    input; ``window`` (row, col), the crop's top-left pixel for a crop model (the live image is
+    cropped at the same window), None for a resizing model."""
+
+    input: torch.Tensor
+    window: tuple[int, int] | None = None
+
+
 class PoseOffsetEstimator(_Predictor):
     """Siamese pose-offset network (a ``siamese`` checkpoint, M_ei or M_whole). ``masked``:
-    the model was trained on OBB-masked images (M_ei) and needs each image's box corners."""
+    the model was trained on OBB-masked images (M_ei) and needs each image's box corners.
+    ``crop``: (h, w) for a model trained on full-resolution crops (``data.crop``): both images
+    are cropped at the window of the reference image's box (its corners are then needed for
+    M_whole too), as in training; None for a model trained on resized images."""
 
     kind = "siamese"
 
@@ -165,30 +178,47 @@ class PoseOffsetEstimator(_Predictor):
         super().__init__(path, camera_preset, threads)
         masked = self.meta.extra.get("masked")
         self.masked = True if masked is None else bool(masked)  # the training default (DataConfig.masked)
+        crop = self.meta.extra.get("crop")
+        self.crop = (int(crop[0]), int(crop[1])) if crop else None
+
+    def _input(self, rgb: np.ndarray, corners: np.ndarray | None, window: tuple[int, int] | None,
+               camera_preset: str | None) -> torch.Tensor:
+        x = image_to_tensor(rgb)
+        check_input(x, self.meta, camera_preset)
+        if self.masked:
+            if corners is None:
+                raise ValueError(f"{self.path}: an M_ei (OBB-masked) model needs the box corners of each image")
+            x = x * obb_mask(corners, *self.image_size)
+        if self.crop is None:
+            return network_input(x, self.network_size)[None]
+        return crop_image(x, window, self.crop)[None].contiguous()
 
     def reference(self, rgb: np.ndarray, corners: np.ndarray | None = None,
-                  camera_preset: str | None = None) -> torch.Tensor:
-        """The network input of an image (the bottleneck image A, computed once, or a live B);
-        corners (4, 2) px of the receptacle's box in it: required for M_ei, ignored for M_whole."""
-        if self.masked and corners is None:
-            raise ValueError(f"{self.path}: an M_ei (OBB-masked) model needs the box corners of each image")
-        return self.prepare(rgb, corners if self.masked else None, camera_preset)
+                  camera_preset: str | None = None) -> Reference:
+        """The bottleneck image A prepared once; corners (4, 2) px of its box: required for
+        M_ei and for crop models."""
+        window = None
+        if self.crop is not None:
+            if corners is None:
+                raise ValueError(f"{self.path}: a crop model needs the box corners of the reference image")
+            window = crop_window(corners, self.crop, self.image_size)
+        return Reference(self._input(rgb, corners, window, camera_preset), window)
 
-    def __call__(self, reference: torch.Tensor | np.ndarray, rgb: np.ndarray, corners: np.ndarray | None = None,
+    def __call__(self, reference: Reference | np.ndarray, rgb: np.ndarray, corners: np.ndarray | None = None,
                  camera_preset: str | None = None) -> PoseOffset:
         """The offset from the live image ``rgb`` (its box ``corners`` for M_ei) to the bottleneck
-        image ``reference`` (:meth:`reference`'s output, or an RGB image -- then unmasked, so
-        only for M_whole)."""
-        a = reference if isinstance(reference, torch.Tensor) else self.reference(reference, None, camera_preset)
-        b = self.reference(rgb, corners, camera_preset)
-        if tuple(a.shape) != tuple(b.shape):
-            raise ValueError(f"reference input of shape {tuple(a.shape)}, expected {tuple(b.shape)}")
+        image ``reference`` (:meth:`reference`'s output, or an RGB image -- then unmasked and
+        uncropped, so only for a resizing M_whole model)."""
+        ref = reference if isinstance(reference, Reference) else self.reference(reference, None, camera_preset)
+        b = self._input(rgb, corners, ref.window, camera_preset)
+        if tuple(ref.input.shape) != tuple(b.shape):
+            raise ValueError(f"reference input of shape {tuple(ref.input.shape)}, expected {tuple(b.shape)}")
         use_threads(self.threads)
         with torch.no_grad():
-            t, q = self.model(a, b)
+            t, q = self.model(ref.input, b)
         T = tq_to_pose(t[0].double(), q[0].double()).numpy()
         return PoseOffset(T_delta=T, t=t[0].double().numpy(), q=q[0].double().numpy())
 
 
-__all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "RingSegmenter", "Segmentation",
+__all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "Reference", "RingSegmenter", "Segmentation",
            "observation_rgb", "use_threads"]

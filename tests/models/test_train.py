@@ -20,9 +20,10 @@ CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 EXPERIMENTS = {"unet_ring": "ring_seg", "obb_keypoint": "obb_keypoints", "siamese_ei": "pose_pairs",
                "siamese_whole": "pose_pairs"}
 #: small networks so one epoch is a fraction of a second on one core
-SMALL = {"unet_ring": ["model.base_channels=2"], "obb_keypoint": ["model.width=4"],
-         "siamese_ei": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]"],
-         "siamese_whole": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]"]}
+#: (the experiments' crop / input size are for the full-size datasets, not the 64 x 64 tiny ones)
+SMALL = {"unet_ring": ["model.base_channels=2"], "obb_keypoint": ["model.width=4", "data.image_size=null"],
+         "siamese_ei": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]", "data.crop=null"],
+         "siamese_whole": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]", "data.crop=null"]}
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,9 @@ def composed(experiment: str, overrides: list[str]) -> dict:
 def config(experiment, root, out, *extra):
     over = [f"data.root={root}", f"out={out}", "trainer.max_epochs=1", "trainer.limit_train_batches=2",
             "trainer.progress_bar=false", "trainer.logger=csv", "data.batch_size=2", "data.pairs_per_epoch=8",
-            "data.eval_pairs=4", *SMALL[experiment], *extra]
+            "data.eval_pairs=4", *extra]
+    keys = {e.split("=")[0] for e in extra}
+    over += [o for o in SMALL[experiment] if o.split("=")[0] not in keys]
     return train_config_from_dict({**composed(experiment, over), "command": f"pytest {experiment}"})
 
 
@@ -175,3 +178,17 @@ def test_train_py_entry_point(roots, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     model = load_model(tmp_path / "run" / "model.pt")
     assert model.meta.training_command.startswith("python train.py experiment=unet_ring data.root=")
+
+
+def test_siamese_trains_on_full_resolution_crops(roots, tmp_path):
+    """data.crop: the net's input is the crop (no resize), recorded for the inference API."""
+    cfg = config("siamese_ei", roots["pose_pairs"], tmp_path / "crop", "data.crop=[32,40]")
+    res = train(cfg)
+    model = load_model(res.checkpoint)
+    assert tuple(model.config.input_size) == (32, 40)
+    assert model.meta.extra["crop"] == [32, 40] and model.meta.extra["network_input_size"] == [32, 40]
+    assert tuple(model.meta.input_size) == (64, 64)  # the camera images it takes
+    with pytest.raises(ValueError, match="data.crop is for the siamese"):
+        train(config("unet_ring", roots["ring_seg"], tmp_path / "bad", "data.crop=[32,32]"))
+    with pytest.raises(ValueError, match="set one"):
+        config("siamese_ei", roots["pose_pairs"], tmp_path / "bad2", "data.crop=[32,32]", "data.image_size=[32,32]")

@@ -28,12 +28,12 @@ def roots(tiny_roots):
     return tiny_roots
 
 
-def checkpoint(path, kind, root, network_size=None, masked=None, **cfg):
+def checkpoint(path, kind, root, network_size=None, masked=None, crop=None, **cfg):
     """A fresh (seeded, randomly initialised) model of ``kind`` saved with the meta training
     writes: the dataset's preset and image size; network_size (h, w) when it resizes."""
     torch.manual_seed(0)
     info = dataset_info(root)
-    size = tuple(network_size or info["image_size"])
+    size = tuple(crop or network_size or info["image_size"])
     if kind == "siamese":
         cfg = {**cfg, "input_size": list(size)}
     model = make_model(kind, **{**SMALL[kind], **cfg})
@@ -44,7 +44,7 @@ def checkpoint(path, kind, root, network_size=None, masked=None, **cfg):
             m.running_var.uniform_(0.5, 1.5)
     if kind == "siamese":
         torch.nn.init.normal_(model.fc[-1].weight, std=0.1)
-    extra = {"network_input_size": list(size), "masked": masked}
+    extra = {"network_input_size": list(size), "masked": masked, "crop": list(crop) if crop else None}
     return save_checkpoint(path, model, {"camera_preset": info["camera_preset"], "input_size": list(info["image_size"]),
                                          "extra": extra})
 
@@ -138,7 +138,7 @@ def test_pose_offset_equals_module_on_training_preprocessing(roots, tmp_path, ma
     reader = DatasetReader(root, kind="pose_pairs")
     sa, sb = reader[a], reader[b]
     ref = est.reference(sa["rgb"], sa["corners_uv"])
-    assert torch.equal(ref, sample["image_a"][None])
+    assert torch.equal(ref.input, sample["image_a"][None]) and ref.window is None
     off = est(ref, sb["rgb"], sb["corners_uv"])
     with torch.no_grad():
         t, q = est.model(sample["image_a"][None], sample["image_b"][None])
@@ -149,6 +149,33 @@ def test_pose_offset_equals_module_on_training_preprocessing(roots, tmp_path, ma
     np.testing.assert_allclose(T[:3, 3], off.t)
     np.testing.assert_allclose(T[:3, :3], quat_to_mat(torch.as_tensor(off.q)).numpy(), atol=1e-12)
     np.testing.assert_allclose(T[3], [0, 0, 0, 1])
+
+
+@pytest.mark.parametrize("masked", [True, False])
+def test_crop_model_equals_module_on_training_crops(roots, tmp_path, masked):
+    """A crop model: both images cut at the window of A's box, as training's crop_pair does."""
+    root = roots["pose_pairs"]
+    est = PoseOffsetEstimator(checkpoint(tmp_path / "c.pt", "siamese", root, masked=masked, crop=(32, 40)),
+                              dataset_info(root)["camera_preset"])
+    assert est.crop == (32, 40)
+    pairs = PairSplit(root, np.arange(8), apply_mask=masked)
+    p = next(p for p in range(len(pairs)) if len(set(pairs.pair(p))) == 2)
+    sample = Prepared(Subset(pairs, [p]), (32, 40), None, masked, crop=True)[0]
+    a, b = pairs.pair(p)
+    reader = DatasetReader(root, kind="pose_pairs")
+    sa, sb = reader[a], reader[b]
+    ref = est.reference(sa["rgb"], sa["corners_uv"])
+    assert ref.window == tuple(sample["window"].tolist())
+    c = sa["corners_uv"].mean(0)  # the window is centred on A's box, inside the 64 x 64 image
+    assert abs(ref.window[0] + 16 - np.clip(c[1], 16, 48)) <= 0.5 and abs(ref.window[1] + 20 - np.clip(c[0], 20, 44)) <= 0.5
+    assert torch.equal(ref.input, sample["image_a"][None])
+    off = est(ref, sb["rgb"], sb["corners_uv"])
+    with torch.no_grad():
+        t, q = est.model(sample["image_a"][None], sample["image_b"][None])
+    np.testing.assert_allclose(off.t, t[0].numpy(), atol=1e-6)
+    np.testing.assert_allclose(off.q, q[0].numpy(), atol=1e-6)
+    with pytest.raises(ValueError, match="needs the box corners"):
+        est.reference(sa["rgb"])
 
 
 def test_masked_model_needs_corners(roots, tmp_path):

@@ -55,10 +55,14 @@ class DataConfig:
     (pose_pairs): pairs drawn (without replacement, fresh each epoch) per training epoch;
     eval_pairs: fixed random pairs of the val / test splits (0 = all). masked (pose_pairs):
     multiply each image by its OBB mask (M_ei); False = the whole image (M_whole). by_group
-    (pose_pairs): pair only images of the same part and distractor group."""
+    (pose_pairs): pair only images of the same part and distractor group. crop (pose_pairs
+    only): (h, w) px; instead of resizing, both images of a pair are cropped at full resolution
+    to the window of image A's box (:func:`percept.models.preprocess.crop_pair`); the network
+    input is then ``crop`` (image_size must be unset)."""
 
     root: str = ""
     image_size: tuple[int, int] | None = None
+    crop: tuple[int, int] | None = None
     batch_size: int = 8
     num_workers: int = 0
     val_fraction: float = 0.1
@@ -80,6 +84,12 @@ class DataConfig:
             raise ValueError("data.val_fraction and test_fraction must be >= 0 with a sum < 1")
         if self.image_size is not None:
             self.image_size = (int(self.image_size[0]), int(self.image_size[1]))
+        if self.crop is not None:
+            if self.image_size is not None:
+                raise ValueError("data.crop and data.image_size: set one (a crop is not resized)")
+            if len(self.crop) != 2 or min(self.crop) < 1:
+                raise ValueError(f"data.crop must be [h, w] > 0 px, got {self.crop}")
+            self.crop = (int(self.crop[0]), int(self.crop[1]))
 
 
 @dataclass

@@ -11,6 +11,8 @@ OBB mask is applied again after jittering (contrast would otherwise lift the bla
 
 Resizing (:func:`percept.models.preprocess.resize_sample`): to ``image_size`` (H, W) by
 bilinear interpolation (masks nearest); pixel labels (corners, keypoints) are scaled with it.
+Or, for pose_pairs with ``crop``: both images cropped at the window of A's box
+(:func:`percept.models.preprocess.crop_pair`), no resize.
 It is the preprocessing the inference API (:mod:`percept.perception.learned`) calls too.
 """
 from __future__ import annotations
@@ -25,7 +27,7 @@ from torch.utils.data import DataLoader, Dataset, RandomSampler, Subset
 
 from percept.data.datasets import ObbKeypointDataset, PosePairDataset, RingSegDataset
 from percept.data.format import load_meta
-from percept.models.preprocess import resize_sample, round_size  # noqa: F401  (round_size: re-exported)
+from percept.models.preprocess import crop_pair, resize_sample, round_size  # noqa: F401  (round_size: re-exported)
 from percept.models.training.config import AugmentConfig, DataConfig
 
 DATASETS = {"ring_seg": RingSegDataset, "obb_keypoints": ObbKeypointDataset, "pose_pairs": PosePairDataset}
@@ -111,14 +113,16 @@ class Prepared(Dataset):
     """A dataset (or subset) with resizing and, for training, augmentation applied per item.
     Only tensor entries the training needs are passed on (collation stays cheap)."""
 
-    def __init__(self, base: Dataset, size: tuple[int, int], augment: AugmentConfig | None, masked: bool = True):
-        self.base, self.size, self.augment, self.masked = base, size, augment, masked
+    def __init__(self, base: Dataset, size: tuple[int, int], augment: AugmentConfig | None, masked: bool = True,
+                 crop: bool = False):
+        self.base, self.size, self.augment, self.masked, self.crop = base, size, augment, masked, crop
 
     def __len__(self) -> int:
         return len(self.base)
 
     def __getitem__(self, i: int) -> dict:
-        s = resize_sample(dict(self.base[i]), self.size)
+        s = dict(self.base[i])
+        s = crop_pair(s, self.size) if self.crop else resize_sample(s, self.size)
         if self.augment is not None and self.augment.enabled:
             for k, mk in (("image", None), ("image_a", "mask_a"), ("image_b", "mask_b")):
                 if k in s:
@@ -158,7 +162,7 @@ class PerceptDataModule(pl.LightningDataModule):
                     base = eval_pairs(base, cfg.eval_pairs, [cfg.split_seed, SPLITS.index(name)])
             else:
                 base = Subset(DATASETS[self.kind](cfg.root), self.split[name].tolist())
-            self.sets[name] = Prepared(base, self.size, aug, cfg.masked)
+            self.sets[name] = Prepared(base, self.size, aug, cfg.masked, crop=cfg.crop is not None)
 
     def _loader(self, name: str, shuffle: bool) -> DataLoader:
         ds = self.sets[name]

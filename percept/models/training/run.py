@@ -52,7 +52,11 @@ class TrainResult:
 
 
 def input_size(cfg: TrainConfig, image_size: tuple[int, int]) -> tuple[int, int]:
-    """The network input (H, W): data.image_size, or the dataset's size rounded to the model's multiple."""
+    """The network input (H, W): data.crop, data.image_size, or the dataset's size rounded to the model's multiple."""
+    if cfg.data.crop is not None:
+        if cfg.model_name != "siamese":
+            raise ValueError(f"data.crop is for the siamese model (pose_pairs), not {cfg.model_name!r}")
+        return tuple(cfg.data.crop)
     if cfg.data.image_size is not None:
         return tuple(cfg.data.image_size)
     multiple = {"unet": 16, "obb_keypoint": getattr(cfg.model, "stride", 4)}.get(cfg.model_name, 1)
@@ -154,7 +158,9 @@ def train(cfg: TrainConfig) -> TrainResult:
         camera_preset=info["camera_preset"], input_size=info["image_size"], in_channels=getattr(net.config, "in_channels", 3),
         dataset_checksum=info["checksum"], training_command=cfg.command, test_metrics=metrics,
         extra={"experiment": cfg.experiment, "dataset_kind": info["kind"], "dataset_root": str(Path(cfg.data.root).resolve()),
-               "network_input_size": list(dm.size), "resize": "bilinear (antialiased); masks nearest",
+               "network_input_size": list(dm.size),
+               "resize": "none: crop at full resolution" if cfg.data.crop else "bilinear (antialiased); masks nearest",
+               "crop": list(cfg.data.crop) if cfg.data.crop else None,
                "masked": cfg.data.masked if cfg.model_name == "siamese" else None,
                "split": {"val_fraction": cfg.data.val_fraction, "test_fraction": cfg.data.test_fraction,
                          "split_seed": cfg.data.split_seed},
