@@ -72,8 +72,8 @@ def test_meta_records_the_camera_preset_and_depth_model():
     try:
         meta = gen.meta()
         cam, K = meta["camera"], meta["intrinsics"]
-        assert (cam["preset"], cam["scale"], cam["mount"]) == ("d435_wrist", 0.4, "hand")
-        assert (K["width"], K["height"]) == (256, 192) and K["fx"] != K["fy"]
+        assert (cam["preset"], cam["scale"], cam["mount"]) == ("d435_wrist", 1.0, "hand")
+        assert (K["width"], K["height"]) == (640, 480) and K["fx"] != K["fy"]
         np.testing.assert_allclose(cam["T_EC"], gen.worlds[0].T_EC, atol=1e-12)
         assert meta["depth_noise"] == {"sigma_m": 0.001, "min_range_m": 0.12, "dropout": 0.02}
         import json
