@@ -97,16 +97,26 @@ class AlignmentError:
     ``distance_mm * scale`` in a random horizontal direction and lifted ``lift_mm``, with a
     random yaw in +-``yaw_deg``. ``distance_mm``: the published distance; ``scale`` maps the
     seed's 30 x 20 cm task space onto a smaller workspace (our 0.8 x 0.6 m table holds the
-    published distances at 1.0)."""
+    published distances at 1.0). ``face_receptacle``: the start yaw (before the +-``yaw_deg``
+    jitter) turns the end-effector so that the receptacle lies along E's +y or -y (drawn),
+    the wide (87 deg) image axis of the ``d435_wrist`` hand camera, whose image-up is E's x:
+    EA-CTFVS starts with the receptacle in the camera's view; without it, a 15 cm offset
+    along E's x leaves it outside the 58 deg axis."""
 
     distance_mm: float = 150.0
     lift_mm: float = 50.0
     yaw_deg: float = 0.0
     scale: float = 1.0
+    face_receptacle: bool = False
 
     def configure(self, env: dict, rng: np.random.Generator) -> None:
         phi = rng.uniform(-np.pi, np.pi)
         yaw = rng.uniform(-1.0, 1.0) * np.deg2rad(self.yaw_deg)
+        if self.face_receptacle:
+            # the receptacle is at -d (phi + pi) from the TCP; E's +y is at yaw0 + pi/2 once
+            # the start pose is yawed by yaw0 (its nominal E x axis is world x)
+            side = np.pi / 2 if rng.uniform() < 0.5 else -np.pi / 2
+            yaw += float(np.angle(np.exp(1j * (phi + np.pi - side))))
         d = self.distance_mm * 1e-3 * self.scale
         off = _start_offset(env)
         off[0] += d * np.cos(phi)

@@ -1,0 +1,252 @@
+"""EA-CTFVS (seed 004): coarse open-loop move, Siamese fine servo (Algorithm 2), fixed insertion.
+
+Stages, all from the hand camera's images (``camera``, RGB-D at 640 x 480, the
+``d435_wrist`` preset) and the robot's own pose; no ground truth:
+
+1. ``detect`` / ``coarse`` (skipped by ``end_to_end``): the detector
+   (:class:`~percept.perception.learned.BoxKeypointDetector`, on the frame binned 2 x 2 to its
+   320 x 240 training size, :func:`~percept.control.ea_ctfvs_coarse.bin2`) finds the task's
+   receptacle class; its box gives the keypoint frame ``T_CK``
+   (:mod:`percept.control.ea_ctfvs_coarse`); with the believed hand-eye calibration and the
+   bottleneck file's ``T_KE`` the coarse bottleneck pose ``T_BE = T_BE_now T_EC T_CK T_KE``
+   is reached in one open-loop move. No detection in ``detect_attempts`` frames: the episode
+   fails with :class:`ReceptacleNotDetected` (a recorded reason, not a crash).
+2. ``fine`` (Algorithm 2): once the end-effector has settled, the live image (OBB-masked by
+   the detector's box for M_ei) and the stored bottleneck image go through the Siamese net
+   (:class:`~percept.perception.learned.PoseOffsetEstimator`), whose offset ``D`` is the
+   bottleneck pose in the live end-effector frame; the next set-point is ``T_BE D`` (the seed's
+   ``R = dR R, t = dt + t``, written in E) until the predicted offset is under
+   ``t_threshold`` and ``r_threshold_deg`` or ``max_iterations`` moves were made; then it
+   inserts (the trace says which). The per-iteration offsets are the trace.
+3. ``insert``: the predefined move, down by the bottleneck height along the world z axis
+   (the seed's "12 cm downward along the Z-axis from the world frame"), vision-free. Our robot
+   is impedance-controlled (500 N/m), not position-stiff like the seed's arm, so the move is the
+   shared scripted descent (:class:`~percept.control.base.ScriptedInsertion`: the set-point
+   goes on past the believed seated pose and presses the plug onto its stop).
+
+Controllers: ``ea_ctfvs`` (M_ei), ``ea_ctfvs_whole`` (M_whole net), ``end_to_end`` (the fine
+controller alone from the start pose). The bottleneck file is made once per part by
+``python -m percept.eval.ea_ctfvs_capture`` (the one step that uses ground truth, standing
+in for the seed's demonstration).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
+from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
+from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame
+from percept.control.motion import step_toward
+from percept.geometry.se3 import pose_error
+from percept.sim.observation import Command, Observation
+
+
+class ReceptacleNotDetected(RuntimeError):
+    """No detection of the task's receptacle class (the coarse or fine stage cannot go on)."""
+
+
+@dataclass
+class EaCtfvsConfig(ScriptConfig):
+    """bottleneck: the bottleneck file (``.npz``, one entry per part; hashed into the cell
+    fingerprint, as are both checkpoints). detector, siamese: checkpoint files. camera: the
+    hand camera's name in the Observation. coarse: run the coarse stage (False:
+    ``end_to_end``). score_threshold: detector score to accept a box. detect_attempts: frames
+    tried before giving up. t_threshold (m), r_threshold_deg: Algorithm 2's stop test on the
+    predicted offset. max_iterations: servo moves at most. gain: fraction of each predicted
+    offset applied (the seed: 1). settle_s: wait after a set-point is reached before the next
+    image (s); settle_tol: the measured pose must also be within this (m) of the set-point.
+    v_servo, w_servo: speed limits of the coarse and servo moves (m/s, rad/s). threads: torch
+    threads of the networks (None: torch's default)."""
+
+    checkpoint_params = ("bottleneck", "detector", "siamese")
+
+    bottleneck: str = "demos/ea_ctfvs.npz"
+    detector: str = "checkpoints/obb_keypoint.pt"
+    siamese: str = "checkpoints/siamese_ei.pt"
+    camera: str = "hand"
+    coarse: bool = True
+    score_threshold: float = 0.3
+    detect_attempts: int = 5
+    t_threshold: float = 2e-4
+    r_threshold_deg: float = 0.15
+    max_iterations: int = 15
+    gain: float = 1.0
+    settle_s: float = 0.25
+    settle_tol: float = 2e-4
+    v_servo: float = 0.1
+    w_servo: float = 0.5
+    threads: int | None = 1
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.max_iterations < 0 or self.detect_attempts < 1:
+            raise ValueError("max_iterations must be >= 0 and detect_attempts >= 1")
+        if not 0 < self.gain <= 1:
+            raise ValueError(f"gain must be in (0, 1], got {self.gain}")
+
+
+@register_controller("ea_ctfvs")
+class EaCtfvsController:
+    requires_oracle = False
+    Config = EaCtfvsConfig
+
+    def __init__(self, knowledge: TaskKnowledge, cfg: EaCtfvsConfig):
+        from percept.perception.learned import BoxKeypointDetector, PoseOffsetEstimator
+
+        self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
+        self.bn: Bottleneck = load_bottleneck(cfg.bottleneck, self.part.name)
+        self.detector = BoxKeypointDetector(cfg.detector, self.bn.camera_preset, threads=cfg.threads)
+        self.siamese = PoseOffsetEstimator(cfg.siamese, self.bn.camera_preset, threads=cfg.threads)
+        classes = self.detector.meta.extra.get("classes") or ["dsub_a1", "dsub_a2", "dsub_a3"]
+        if self.part.name not in classes:
+            raise ValueError(f"{cfg.detector}: trained on classes {classes}, not on part {self.part.name!r}")
+        self.class_id = classes.index(self.part.name)
+        self.reference = self.siamese.reference(self.bn.rgb, self.bn.corners)
+        self._trace: dict[str, list[float]] = {}
+
+    # --- perception -----------------------------------------------------------------
+    def _frame(self, obs: Observation):
+        img = obs.images.get(self.cfg.camera)
+        if img is None or img.rgb is None:
+            raise ValueError(f"{self.name}: no RGB image of camera {self.cfg.camera!r} (rendered: {sorted(obs.images)}); "
+                             "the controller's env must render it")
+        return img
+
+    def _detect(self, rgb: np.ndarray) -> np.ndarray | None:
+        """The box corners (4, 2) px of the full frame for the task's class, or None."""
+        dets = [d for d in self.detector(bin2(rgb), self.cfg.score_threshold) if d.class_id == self.class_id]
+        if not dets:
+            return None
+        return 2.0 * dets[0].corners  # bin2 halved the pixels (continuous coordinates scale exactly)
+
+    # --- episode --------------------------------------------------------------------
+    def reset(self, obs: Observation) -> None:
+        self.script = ScriptedInsertion(self.cfg, self.part.insertion_depth, self.k.dt, self.k.impedance.K_t)
+        self.setpoint = obs.T_BE.copy()
+        self.goal = obs.T_BE.copy()
+        self.phase = "detect" if self.cfg.coarse else "fine"
+        self.iteration = self.attempts = 0
+        self._reached_at: float | None = None
+        self.converged = False
+        self._trace = {"pred_t_mm": [], "pred_r_deg": [], "pred_dx_mm": [], "pred_dy_mm": [], "pred_dz_mm": []}
+
+    def trace(self) -> dict[str, list[float]]:
+        return {k: list(v) for k, v in self._trace.items()}
+
+    def _move(self, obs: Observation) -> bool:
+        """Step the set-point toward ``goal``; True once it is there and the robot has settled."""
+        self.setpoint = step_toward(self.setpoint, self.goal, self.k.dt, self.cfg.v_servo, self.cfg.w_servo)
+        d, _ = pose_error(obs.T_BE, self.goal)
+        if not (np.allclose(self.setpoint, self.goal) and d < self.cfg.settle_tol):
+            self._reached_at = None
+            return False
+        if self._reached_at is None:
+            self._reached_at = obs.t
+        return obs.t - self._reached_at >= self.cfg.settle_s
+
+    def _hold(self, phase: str) -> Action:
+        return Action(Command(self.setpoint.copy(), 0.0), phase, False)
+
+    def act(self, obs: Observation) -> Action:
+        if self.phase == "detect":
+            return self._coarse(obs)
+        if self.phase in ("coarse", "fine"):
+            if not self._move(obs):
+                return self._hold(self.phase)
+            self.phase = "fine"
+            return self._fine(obs)
+        return self._insert(obs)
+
+    def _coarse(self, obs: Observation) -> Action:
+        img = self._frame(obs)
+        corners = self._detect(img.rgb)
+        if corners is None:
+            self.attempts += 1
+            if self.attempts >= self.cfg.detect_attempts:
+                raise ReceptacleNotDetected(f"no {self.part.name} box in {self.attempts} frames (coarse stage)")
+            return self._hold("detect")
+        if img.depth is None:
+            raise ValueError(f"{self.name}: camera {self.cfg.camera!r} gives no depth; the coarse stage needs RGB-D")
+        calib = obs.calib[self.cfg.camera]
+        try:
+            kf = keypoint_frame(corners, img.depth, calib.K)
+        except CoarseFailure as exc:
+            raise ReceptacleNotDetected(f"coarse stage: {exc}") from exc
+        self.goal = obs.T_BE @ calib.T_EC @ kf.T_CK @ self.bn.T_KE
+        self.phase = "coarse"
+        return self._hold("coarse")
+
+    def _fine(self, obs: Observation) -> Action:
+        c = self.cfg
+        rgb = self._frame(obs).rgb
+        corners = self._detect(rgb)
+        if corners is None and self.siamese.masked:
+            self.attempts += 1
+            if self.attempts >= c.detect_attempts:
+                raise ReceptacleNotDetected(f"no {self.part.name} box in the live image (fine stage, iteration {self.iteration})")
+            self._reached_at = obs.t  # wait one more settle period and look again
+            return self._hold("fine")
+        off = self.siamese(self.reference, rgb, corners)
+        t_mm = 1e3 * float(np.linalg.norm(off.t))
+        r_deg = float(np.rad2deg(2 * np.arccos(np.clip(abs(off.q[0]), 0.0, 1.0))))
+        for key, v in zip(("pred_dx_mm", "pred_dy_mm", "pred_dz_mm"), 1e3 * off.t):
+            self._trace[key].append(float(v))
+        self._trace["pred_t_mm"].append(t_mm)
+        self._trace["pred_r_deg"].append(r_deg)
+        if (t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg) or self.iteration >= c.max_iterations:
+            self.converged = t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg
+            return self._start_insert(obs)
+        D = off.T_delta
+        if c.gain < 1:
+            from percept.geometry.se3 import interpolate_pose
+
+            D = interpolate_pose(np.eye(4), D, c.gain)
+        self.goal = obs.T_BE @ D
+        self.iteration += 1
+        self._reached_at = None
+        return self._hold("fine")
+
+    def _start_insert(self, obs: Observation) -> Action:
+        up = np.array([0.0, 0.0, 1.0])
+        self.T_seated = obs.T_BE.copy()
+        self.T_seated[:3, 3] -= self.bn.height * up  # the predefined move: straight down by the bottleneck height
+        self.up = up
+        self.script.reset(obs)
+        self.phase = "insert"
+        return self._insert(obs)
+
+    def _insert(self, obs: Observation) -> Action:
+        remaining = float(self.up @ (obs.T_BE[:3, 3] - self.T_seated[:3, 3]))
+        T, phase, done = self.script.step(obs, self.T_seated, self.up, remaining)
+        return Action(Command(T, 0.0), phase, done)
+
+
+@dataclass
+class EaCtfvsWholeConfig(EaCtfvsConfig):
+    """EA-CTFVS with the whole-image Siamese net (M_whole) in place of M_ei."""
+
+    siamese: str = "checkpoints/siamese_whole.pt"
+
+
+@register_controller("ea_ctfvs_whole")
+class EaCtfvsWholeController(EaCtfvsController):
+    Config = EaCtfvsWholeConfig
+
+
+@dataclass
+class EndToEndConfig(EaCtfvsConfig):
+    """The fine controller alone (the seed's end-to-end baseline): no coarse stage."""
+
+    coarse: bool = False
+    max_iterations: int = 30
+
+
+@register_controller("end_to_end")
+class EndToEndController(EaCtfvsController):
+    Config = EndToEndConfig
+
+
+__all__ = ["EaCtfvsConfig", "EaCtfvsController", "EaCtfvsWholeController", "EndToEndController",
+           "ReceptacleNotDetected"]

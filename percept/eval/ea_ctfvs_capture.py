@@ -1,0 +1,111 @@
+"""Capture EA-CTFVS's bottleneck of a task once (stands in for the seed's demonstration).
+
+The one step of EA-CTFVS allowed ground truth, as the seed's human-taught bottleneck is:
+with the task's env (the controller's camera overrides, the in-hand start, no noise, no
+distractors), the end-effector is driven to the bottleneck pose computed from the true
+receptacle pose -- the seated pose lifted ``height`` along the hole axis
+(:func:`percept.sim.parts.poses.bottleneck_pose`), i.e. the plug inserted and lifted straight
+out -- and left to settle. Then, as the seed's preparation phase does, the shipped detector
+gives the box on the hand camera's image (the OBB mask of the bottleneck image) and the coarse
+pipeline gives the keypoint frame K, so that ``T_KE = inv(T_BE T_EC T_CK) T_BE`` with the
+measured pose. The entry is written to the bottleneck file
+(:mod:`percept.control.ea_ctfvs_bottleneck`) with the checkpoints' sha256::
+
+    python -m percept.eval.ea_ctfvs_capture task=dsub_a1 out=demos/ea_ctfvs.npz
+
+Keys: task, out, controller (whose env overrides and detector are used; default ea_ctfvs),
+height (m, default 0.12, the seed's 12 cm; the D435's 12 cm minimum range is respected: the
+receptacle is then ~0.22 m from the camera), seed (the env reset seed, default 0), settle_s
+(default 1.0).
+"""
+from __future__ import annotations
+
+import hashlib
+import sys
+from pathlib import Path
+
+import numpy as np
+
+_KEYS = ("task", "out", "controller", "height", "seed", "settle_s")
+
+
+def _sha(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed: int = 0,
+            settle_s: float = 1.0):
+    """Drive to the true bottleneck of ``task`` and build its :class:`Bottleneck` entry."""
+    from percept.control.base import controller_class
+    from percept.control.ea_ctfvs_bottleneck import Bottleneck
+    from percept.control.ea_ctfvs_coarse import bin2, keypoint_frame
+    from percept.control.motion import step_toward
+    from percept.eval.catalog import Catalog
+    from percept.eval.insert_one_demo import demo_env_dict
+    from percept.eval.runner import _make_env
+    from percept.geometry.se3 import inv_pose, pose_error
+    from percept.perception.learned import BoxKeypointDetector
+    from percept.sim.observation import Command
+    from percept.sim.parts.poses import bottleneck_pose
+    from percept.strict import from_dict
+
+    params = Catalog().raw("controller", controller).get("params") or {}
+    cfg = from_dict(controller_class(controller).Config, params, f"controller.{controller}")
+    env = _make_env(demo_env_dict(task, controller))
+    try:
+        obs = env.reset(seed)
+        if cfg.camera not in obs.images or obs.images[cfg.camera].depth is None:
+            raise ValueError(f"camera {cfg.camera!r} is not rendered as RGB-D by the {controller} env (rendered: {sorted(obs.images)})")
+        goal = env.receptacle_pose() @ bottleneck_pose(env.part, height, 0.0)  # ground truth: the capture only
+        sp, t_settled = obs.T_BE.copy(), None
+        dt = 1.0 / env.cfg.control_hz
+        for _ in range(int(20.0 / dt)):
+            sp = step_toward(sp, goal, dt, 0.1, 0.5)
+            obs = env.step(Command(sp, 0.0))
+            d, a = pose_error(obs.T_BE, goal)
+            if np.allclose(sp, goal) and d < 1e-4 and a < 1e-3:
+                t_settled = obs.t if t_settled is None else t_settled
+                if obs.t - t_settled >= settle_s:
+                    break
+            else:
+                t_settled = None
+        else:
+            raise RuntimeError(f"the end-effector did not settle at the bottleneck of {task} in 20 s")
+        img, cal = obs.images[cfg.camera], obs.calib[cfg.camera]
+        det = BoxKeypointDetector(cfg.detector, camera_preset="d435_wrist")
+        classes = det.meta.extra.get("classes") or ["dsub_a1", "dsub_a2", "dsub_a3"]
+        if env.part.name not in classes:
+            raise ValueError(f"{cfg.detector}: trained on {classes}, not on {env.part.name!r}")
+        dets = [d for d in det(bin2(img.rgb), cfg.score_threshold) if d.class_id == classes.index(env.part.name)]
+        if not dets:
+            raise RuntimeError(f"the detector finds no {env.part.name} in the bottleneck image")
+        corners = 2.0 * dets[0].corners
+        kf = keypoint_frame(corners, img.depth, cal.K)
+        T_KE = inv_pose(obs.T_BE @ cal.T_EC @ kf.T_CK) @ obs.T_BE
+        info = {"camera_preset": "d435_wrist", "controller": controller, "seed": seed, "task": task,
+                "detector": cfg.detector, "detector_sha256": _sha(cfg.detector), "siamese": cfg.siamese,
+                "score": float(dets[0].score), "plane_inliers": kf.inliers,
+                "bottleneck_error_mm": float(1e3 * pose_error(obs.T_BE, goal)[0])}
+        return Bottleneck(env.part.name, img.rgb.copy(), corners, T_KE, obs.T_BE.copy(), float(height), info)
+    finally:
+        env.close()
+
+
+def main(argv: list[str] | None = None):
+    from percept.control.ea_ctfvs_bottleneck import save_bottleneck
+
+    args = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
+    unknown = sorted(set(args) - set(_KEYS))
+    if unknown or "task" not in args or "out" not in args:
+        raise SystemExit("usage: python -m percept.eval.ea_ctfvs_capture task=NAME out=FILE.npz "
+                         f"[controller=ea_ctfvs height=0.12 seed=0 settle_s=1.0]; unknown keys: {unknown}")
+    bn = capture(args["task"], args.get("controller", "ea_ctfvs"), float(args.get("height", 0.12)),
+                 int(args.get("seed", 0)), float(args.get("settle_s", 1.0)))
+    save_bottleneck(args["out"], bn)
+    print(f"{bn.part}: box score {bn.info['score']:.3f}, {bn.info['plane_inliers']} plane points, "
+          f"T_KE translation {np.round(1e3 * bn.T_KE[:3, 3], 2).tolist()} mm -> {args['out']}")
+    return bn
+
+
+if __name__ == "__main__":
+    main()

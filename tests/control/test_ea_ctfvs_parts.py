@@ -1,0 +1,106 @@
+"""EA-CTFVS pieces without the networks: keypoint frame from a box and depth, binning, the
+bottleneck file."""
+import numpy as np
+import pytest
+
+from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck, save_bottleneck
+from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, image_keypoints, keypoint_frame, quad_pixels
+from percept.data.labels import polygon_mask
+from percept.geometry.camera import Intrinsics
+from percept.geometry.se3 import make_pose
+from percept.geometry.so3 import rot_x, rot_z
+
+K = Intrinsics(337.2, 433.0, 320.0, 240.0, 640, 480)
+
+
+def scene(T_CF, half=(0.02, 0.008), noise=0.0, seed=0):
+    """A rectangular face (half sizes along its x, y) at pose T_CF in front of a table 30 mm
+    behind it: depth image (480, 640) and the face's projected corners (c0..c3 as the labels:
+    -x-y, +x-y, +x+y, -x+y)."""
+    rng = np.random.default_rng(seed)
+    hx, hy = half
+    corners_F = np.array([[-hx, -hy, 0], [hx, -hy, 0], [hx, hy, 0], [-hx, hy, 0]])
+    P = (T_CF[:3, :3] @ corners_F.T).T + T_CF[:3, 3]
+    uv = np.stack([K.fx * P[:, 0] / P[:, 2] + K.cx, K.fy * P[:, 1] / P[:, 2] + K.cy], 1)
+    v, u = np.mgrid[0:480, 0:640]
+    rays = np.stack([(u + 0.5 - K.cx) / K.fx, (v + 0.5 - K.cy) / K.fy, np.ones_like(u, float)], -1)
+    n, p0 = T_CF[:3, 2], T_CF[:3, 3]
+    s_face = (n @ p0) / (rays @ n)
+    table = T_CF[:3, 3] + 0.03 * n * np.sign(n[2])
+    s_tab = (n @ table) / (rays @ n)
+    inside = polygon_mask(uv, 480, 640).astype(bool)
+    depth = np.where(inside, s_face, s_tab) * rays[..., 2]
+    depth = depth + noise * rng.standard_normal(depth.shape)
+    depth[rng.random(depth.shape) < 0.02] = 0.0
+    return depth.astype(np.float32), uv
+
+
+@pytest.mark.parametrize("tilt", [0.0, 8.0])
+def test_keypoint_frame_recovers_the_face_pose(tilt):
+    # the face looks at the camera (its z towards -C z), tilted and yawed
+    T_CF = make_pose(rot_x(np.pi + np.deg2rad(tilt)) @ rot_z(0.4), [0.01, -0.02, 0.22])
+    depth, uv = scene(T_CF, noise=0.001)
+    kf = keypoint_frame(uv, depth, K)
+    np.testing.assert_allclose(kf.T_CK[:3, 3], T_CF[:3, 3], atol=3e-4)  # the box centre, in 3-D
+    # 1 mm depth noise over the 13 mm-wide (shrunk) face limits the tilt to ~1 deg: plenty for
+    # a coarse stage whose job is to land inside the fine net's +-5 deg range
+    np.testing.assert_allclose(kf.T_CK[:3, :3], T_CF[:3, :3], atol=np.deg2rad(1.5))
+    exact = keypoint_frame(uv, scene(T_CF, noise=0.0)[0], K)
+    np.testing.assert_allclose(exact.T_CK, T_CF, atol=1e-6)
+    assert kf.inliers > 500
+
+
+def test_keypoints_are_the_centre_and_two_edge_midpoints():
+    c = np.array([[0, 0], [4, 0], [4, 2], [0, 2]], float)
+    np.testing.assert_allclose(image_keypoints(c), [[2, 1], [4, 1], [2, 2]])
+
+
+def test_no_depth_inside_the_box_is_a_coarse_failure():
+    T_CF = make_pose(rot_x(np.pi), [0.0, 0.0, 0.22])
+    depth, uv = scene(T_CF)
+    with pytest.raises(CoarseFailure, match="depth returns"):
+        keypoint_frame(uv, np.zeros_like(depth), K)
+    with pytest.raises(CoarseFailure, match="not finite"):
+        keypoint_frame(np.full((4, 2), np.nan), depth, K)
+
+
+def test_quad_pixels_match_the_dataset_mask():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        c = np.array([30, 20]) + rng.uniform(-1, 1, 2) * 5 + np.array(
+            [[-10, -6], [12, -5], [9, 7], [-11, 6]]) @ np.array([[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]])
+        v, u = quad_pixels(c, 40, 60)
+        m = np.zeros((40, 60), np.uint8)
+        m[v, u] = 1
+        assert np.all(polygon_mask(c, 40, 60)[v, u] == 1)  # inside the dataset's (more generous) mask
+        x, y = c[:, 0], c[:, 1]
+        area = 0.5 * abs(x @ np.roll(y, -1) - y @ np.roll(x, -1))
+        perimeter = np.linalg.norm(np.roll(c, -1, 0) - c, axis=1).sum()
+        assert abs(m.sum() - area) <= 0.5 * perimeter  # centre sampling: off by at most the edge band
+
+
+def test_bin2_is_a_2x2_box_average():
+    a = np.arange(4 * 6 * 3, dtype=np.uint8).reshape(4, 6, 3)
+    b = bin2(a)
+    assert b.shape == (2, 3, 3) and b.dtype == np.uint8
+    assert b[0, 0, 0] == np.rint(np.mean(a[:2, :2, 0]))
+    with pytest.raises(ValueError, match="even"):
+        bin2(a[:3])
+
+
+def test_bottleneck_file_round_trip_and_errors(tmp_path):
+    p = tmp_path / "bn.npz"
+    with pytest.raises(FileNotFoundError, match="ea_ctfvs_capture"):
+        load_bottleneck(p, "dsub_a1")
+    rgb = np.random.default_rng(0).integers(0, 255, (8, 10, 3), dtype=np.uint8)
+    for part in ("dsub_a1", "dsub_a2"):
+        save_bottleneck(p, Bottleneck(part, rgb, np.ones((4, 2)), np.eye(4), 2 * np.eye(4), 0.12, {"camera_preset": "d435_wrist"}))
+    save_bottleneck(p, Bottleneck("dsub_a1", rgb[::-1].copy(), np.zeros((4, 2)), np.eye(4), np.eye(4), 0.1, {}))
+    a1, a2 = load_bottleneck(p, "dsub_a1"), load_bottleneck(p, "dsub_a2")
+    assert np.array_equal(a1.rgb, rgb[::-1]) and a1.height == 0.1  # replaced
+    assert np.array_equal(a2.rgb, rgb) and a2.height == 0.12 and a2.camera_preset == "d435_wrist"  # kept
+    with pytest.raises(KeyError, match="no bottleneck of part 'dsub_a3'"):
+        load_bottleneck(p, "dsub_a3")
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="not a readable bottleneck file"):
+        load_bottleneck(tmp_path / "bad.npz", "dsub_a1")
