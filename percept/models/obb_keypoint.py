@@ -14,7 +14,20 @@ predicts
 * ``corners`` (N, 8, h, w) and ``keypoints`` (N, 8, h, w): each point's (u, v) minus the cell
   centre, in units of ``offset_scale`` px (channel 2k is u of point k, 2k+1 its v);
 * ``visibility`` (N, 12, h, w): logits of the three visibility states of each keypoint
-  (channels 3k..3k+2 for keypoint k).
+  (channels 3k..3k+2 for keypoint k);
+* ``polarity`` (N, 1, h, w): logit of "the regressed corners are the box turned by 180 deg".
+
+Polarity. The receptacles lie at any yaw, and a D-sub shell is a trapezoid only a pixel or
+two away from its 180-deg-turned self at this size, so a plain L1 on ordered corners is
+minimised, until the polarity is learned, by the mean of corner k and corner k + 2: the box
+collapses onto its centre (measured: boxes of 3-5 px for 15 px receptacles after 5 epochs,
+box-angle errors of ~90 deg). The corner loss therefore takes the better of the labelled
+order and the order shifted by two (the same box turned by 180 deg), and the ``polarity`` head
+learns which one the regression chose; decoding undoes the shift where it says so. The box
+is learned at once, the polarity as a separate binary decision (its error is a 180-deg box
+angle error, reported by the metrics). Keypoints and their visibility follow the same choice:
+turned by 180 deg, kp1 (+x) and kp3 (-x) swap and kp2 (+y) becomes its point reflection in
+kp0 (exact under an affine projection, to a fraction of a pixel here).
 
 Why this rather than YOLOOD's anchors + angle classes: (1) the four corners are regressed
 directly, so the box angle is not quantised into angle bins (the target is <= 1 deg of box
@@ -56,7 +69,7 @@ class ObbKeypointConfig:
     sigma_frac, min_sigma: Gaussian of the target heat map, sigma = max(min_sigma,
     sigma_frac * sqrt(box area)) in cells. wing_w, wing_eps: Wing loss parameters (px).
     loss weights: heatmap_weight, corner_weight (L1, px), keypoint_weight (Wing, px),
-    visibility_weight (cross-entropy). score_threshold, max_detections: for decode().
+    visibility_weight (cross-entropy), polarity_weight (binary cross-entropy). score_threshold, max_detections: for decode().
     backbone: optional torchvision model name used as the encoder (e.g. "resnet18"),
     backbone_weights: a local state_dict file for it (nothing is downloaded)."""
 
@@ -73,6 +86,7 @@ class ObbKeypointConfig:
     corner_weight: float = 0.1
     keypoint_weight: float = 0.1
     visibility_weight: float = 0.2
+    polarity_weight: float = 0.5
     score_threshold: float = 0.3
     max_detections: int = 10
     backbone: str | None = None
@@ -116,7 +130,7 @@ class ObbKeypointNet(nn.Module):
             self.enc = None
         self.neck = _conv(2 * w, 2 * w)
         n_out = {"heatmap": cfg.num_classes, "corners": 2 * N_POINTS, "keypoints": 2 * N_POINTS,
-                 "visibility": N_VIS * N_POINTS}
+                 "visibility": N_VIS * N_POINTS, "polarity": 1}
         self.heads = nn.ModuleDict({k: nn.Sequential(_conv(2 * w, 2 * w), nn.Conv2d(2 * w, n, 1))
                                     for k, n in n_out.items()})
         # prior of ~1 % object cells, so the focal loss starts small (CenterNet's initialisation)
@@ -196,6 +210,23 @@ def focal_heatmap_loss(logits: torch.Tensor, target: torch.Tensor, alpha: float 
     return (pos_loss + neg_loss) / pos.sum().clamp(min=1)
 
 
+#: keypoint k of the turned object is keypoint VIS_TURN[k] of the object (kp2's stands in for its reflection)
+VIS_TURN = [0, 3, 2, 1]
+
+
+def turn_corners(c: torch.Tensor) -> torch.Tensor:
+    """(..., 8) corners (u0, v0, ..., u3, v3) -> the same box turned by 180 deg (corner k -> k + 2)."""
+    return c.reshape(c.shape[:-1] + (N_POINTS, 2)).roll(-2, dims=-2).reshape(c.shape)
+
+
+def turn_keypoints(k: torch.Tensor) -> torch.Tensor:
+    """(..., 8) keypoints kp0..kp3 -> those of the object turned by 180 deg about kp0: kp1 and
+    kp3 swap, kp2 becomes 2 kp0 - kp2. Its own inverse."""
+    p = k.reshape(k.shape[:-1] + (N_POINTS, 2))
+    out = torch.stack([p[..., 0, :], p[..., 3, :], 2 * p[..., 0, :] - p[..., 2, :], p[..., 1, :]], -2)
+    return out.reshape(k.shape)
+
+
 def _gather(maps: torch.Tensor, ind: torch.Tensor) -> torch.Tensor:
     """maps (N, K, h, w), ind (N, M) flat cell indices -> (N, M, K)."""
     n, k = maps.shape[:2]
@@ -212,14 +243,22 @@ def detection_loss(outputs: dict, targets: dict, cfg: ObbKeypointConfig) -> tupl
     c_pred = _gather(outputs["corners"], targets["ind"]) * s  # (N, M, 8) px
     k_pred = _gather(outputs["keypoints"], targets["ind"]) * s
     v_pred = _gather(outputs["visibility"], targets["ind"])  # (N, M, 12)
+    p_pred = _gather(outputs["polarity"], targets["ind"])[..., 0]  # (N, M)
     vm = valid[..., None].float()
-    corner = ((c_pred - targets["corners"]).abs() * vm).sum() / nv
-    kp = (wing_loss(k_pred - targets["keypoints"], cfg.wing_w, cfg.wing_eps) * vm).sum() / nv
-    ce = F.cross_entropy(v_pred.reshape(-1, N_VIS), targets["visibility"].reshape(-1), reduction="none")
+    t0 = targets["corners"]
+    l0 = (c_pred - t0).abs().sum(-1)
+    l1 = (c_pred - turn_corners(t0)).abs().sum(-1)
+    flip = (l1 < l0).detach()  # (N, M): the regression is nearer the box turned by 180 deg
+    corner = (torch.minimum(l0, l1) * vm[..., 0]).sum() / nv
+    k_t = torch.where(flip[..., None], turn_keypoints(targets["keypoints"]), targets["keypoints"])
+    v_t = torch.where(flip[..., None], targets["visibility"][..., VIS_TURN], targets["visibility"])
+    kp = (wing_loss(k_pred - k_t, cfg.wing_w, cfg.wing_eps) * vm).sum() / nv
+    ce = F.cross_entropy(v_pred.reshape(-1, N_VIS), v_t.reshape(-1), reduction="none")
     vis = (ce.reshape(valid.shape + (N_POINTS,)) * vm).sum() / (nv * N_POINTS)
-    parts = {"heatmap": hm, "corners": corner, "keypoints": kp, "visibility": vis}
+    pol = (F.binary_cross_entropy_with_logits(p_pred, flip.float(), reduction="none") * vm[..., 0]).sum() / nv
+    parts = {"heatmap": hm, "corners": corner, "keypoints": kp, "visibility": vis, "polarity": pol}
     total = (cfg.heatmap_weight * hm + cfg.corner_weight * corner + cfg.keypoint_weight * kp
-             + cfg.visibility_weight * vis)
+             + cfg.visibility_weight * vis + cfg.polarity_weight * pol)
     return total, parts
 
 
@@ -295,6 +334,13 @@ def decode(outputs: dict, stride: int, offset_scale: float, score_threshold: flo
     corners = _gather(outputs["corners"].detach().float(), cell).reshape(n, k, N_POINTS, 2) * offset_scale + centre[:, :, None]
     kps = _gather(outputs["keypoints"].detach().float(), cell).reshape(n, k, N_POINTS, 2) * offset_scale + centre[:, :, None]
     vis = _gather(outputs["visibility"].detach().float(), cell).reshape(n, k, N_POINTS, N_VIS).argmax(-1)
+    if "polarity" in outputs:  # undo the regression's 180-deg turn where the polarity head says so
+        turned = _gather(outputs["polarity"].detach().float(), cell)[..., 0] > 0  # (N, k)
+        rel_c, rel_k = corners - centre[:, :, None], kps - centre[:, :, None]
+        rel_c = torch.where(turned[..., None, None], turn_corners(rel_c.reshape(n, k, -1)).reshape(rel_c.shape), rel_c)
+        rel_k = torch.where(turned[..., None, None], turn_keypoints(rel_k.reshape(n, k, -1)).reshape(rel_k.shape), rel_k)
+        corners, kps = rel_c + centre[:, :, None], rel_k + centre[:, :, None]
+        vis = torch.where(turned[..., None], vis[..., VIS_TURN], vis)
     scores, cls, corners, kps, vis = (a.cpu() for a in (scores, cls, corners, kps, vis))
     out = []
     for b in range(n):

@@ -58,7 +58,8 @@ def test_obb_keypoint_forward_backward():
     assert out["corners"].shape == out["keypoints"].shape == (2, 8, 12, 16)
     assert out["visibility"].shape == (2, 12, 12, 16)
     loss, parts = m.loss(out, m.encode_targets(det_labels(2, 48, 64, torch.Generator().manual_seed(1)), (48, 64)))
-    assert set(parts) == {"heatmap", "corners", "keypoints", "visibility"}
+    assert set(parts) == {"heatmap", "corners", "keypoints", "visibility", "polarity"}
+    assert out["polarity"].shape == (2, 1, 12, 16)
     loss.backward()
     _grads_ok(m)
     s8 = make_model("obb_keypoint", width=8, stride=8)(torch.rand(1, 3, 48, 64))
@@ -106,6 +107,7 @@ def test_unet_overfits_one_batch():
     v, u = torch.meshgrid(torch.arange(32.0), torch.arange(32.0), indexing="ij")
     r = ((u - 16) ** 2 + (v - 16) ** 2).sqrt()
     mask = ((r > 6) & (r < 11)).float().expand(4, 1, 32, 32) * (x[:, :1] > 0.3).float()
+    torch.manual_seed(0)
     m = make_model("unet", **TINY["unet"]).train()
     first, last = _overfit(m, lambda: segmentation_loss(m(x), mask), 300, 2e-2)
     assert last < first / 10, (first, last)

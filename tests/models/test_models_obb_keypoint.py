@@ -91,3 +91,40 @@ def test_class_out_of_range_is_an_error():
 
 def test_box_angle():
     assert box_angle(np.array([[0, 0], [1, 1], [0, 2], [-1, 1]])) == pytest.approx(math.pi / 4)
+
+
+def test_a_box_turned_by_180_deg_costs_no_corner_loss_and_decodes_back():
+    """The corner loss is blind to the 180-deg turn (the polarity head carries it), and decode
+    undoes the turn where the polarity logit is positive."""
+    import torch
+
+    from percept.models import make_model
+    from percept.models.obb_keypoint import turn_corners, turn_keypoints
+
+    net = make_model("obb_keypoint", width=4)
+    cfg = net.config
+    corners = torch.tensor([[[20.0, 10.0], [40.0, 12.0], [38.0, 22.0], [21.0, 20.0]]])
+    kps = torch.tensor([[[30.0, 16.0], [39.0, 17.0], [29.5, 21.0], [20.5, 15.0]]])
+    labels = {"class_id": torch.tensor([1]), "corners": corners, "keypoints": kps,
+              "keypoints_vis": torch.tensor([[2, 2, 1, 0]])}
+    tg = net.encode_targets(labels, (48, 64))
+    out = {k: torch.zeros(1, c, 12, 16) for k, c in (("heatmap", 3), ("corners", 8), ("keypoints", 8),
+                                                     ("visibility", 12), ("polarity", 1))}
+    i = int(tg["ind"][0, 0])
+    out["heatmap"] -= 10.0
+    out["heatmap"].view(1, 3, -1)[0, 1, i] = 10.0
+    for flip, pol in ((False, -10.0), (True, 10.0)):
+        c_rel = turn_corners(tg["corners"][0, 0]) if flip else tg["corners"][0, 0]
+        k_rel = turn_keypoints(tg["keypoints"][0, 0]) if flip else tg["keypoints"][0, 0]
+        out["corners"].view(1, 8, -1)[0, :, i] = c_rel / cfg.offset_scale
+        out["keypoints"].view(1, 8, -1)[0, :, i] = k_rel / cfg.offset_scale
+        out["polarity"].view(1, 1, -1)[0, 0, i] = pol
+        _, parts = net.loss(out, tg)
+        assert float(parts["corners"]) < 1e-4 and float(parts["keypoints"]) < 1e-3
+        assert float(parts["polarity"]) < 1e-3  # the head is right about the turn
+        ((d,),) = net.decode(out, 0.5)
+        assert abs(d.corners - corners[0].numpy()).max() < 1e-4  # decoded in the labelled order
+        assert abs(d.keypoints - kps[0].numpy()).max() < 1e-3
+    out["polarity"].view(1, 1, -1)[0, 0, i] = -10.0  # wrong polarity: a large polarity loss
+    assert float(net.loss(out, tg)[1]["polarity"]) > 5
+    assert torch.equal(turn_keypoints(turn_keypoints(kps.reshape(1, 8))), kps.reshape(1, 8))

@@ -161,6 +161,7 @@ def train(cfg: TrainConfig) -> TrainResult:
                "network_input_size": list(dm.size),
                "resize": "none: crop at full resolution" if cfg.data.crop else "bilinear (antialiased); masks nearest",
                "crop": list(cfg.data.crop) if cfg.data.crop else None,
+               "classes": [c.get("part", "") for c in info["meta"].get("classes", [])],
                "masked": cfg.data.masked if cfg.model_name == "siamese" else None,
                "split": {"val_fraction": cfg.data.val_fraction, "test_fraction": cfg.data.test_fraction,
                          "split_seed": cfg.data.split_seed},
