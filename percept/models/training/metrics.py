@@ -8,7 +8,9 @@ with :func:`concat_records` before summarising, so medians are over the whole se
   whose prediction and label are both empty counts 1).
 * detection (one receptacle per obb_keypoints image): the highest-scoring detection whose
   centre falls inside the true box is the match; detection rate = fraction of images with a
-  match of the right class. OBB IoU (polygon IoU of the four corners), box angle error (deg,
+  match of the right class. OBB IoU (polygon IoU of the four corners); box_angle_err_deg: the
+  box's angle error modulo 180 deg (the box as a box), polarity_right: fraction of matched
+  boxes whose corner order is right (angle error < 90 deg); angle error (deg,
   edge corner0 -> corner1, wrapped to [0, 180]), keypoint error (px at the dataset's own
   resolution; keypoints inside the image, visibility >= 1) over matched images.
 * pose (Siamese): errors of the motion D in the bottleneck end-effector frame E* (the
@@ -83,7 +85,7 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
     network input back to dataset pixels (dataset size / input size)."""
     dets = model.decode(outputs)
     s = np.array(scale, np.float64)
-    found, right, iou, ang = [], [], [], []
+    found, right, iou, ang, ang180 = [], [], [], [], []
     kp_err = []
     for b, det in enumerate(dets):
         corners = batch["corners"][b].cpu().numpy().astype(np.float64) * s
@@ -96,19 +98,24 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
         if match is None:
             iou.append(0.0)
             ang.append(np.nan)
+            ang180.append(np.nan)
             continue
         pc, pk = match.corners * s, match.keypoints * s
         iou.append(polygon_iou(pc, corners))
         d = np.rad2deg(box_angle(pc) - box_angle(corners))
         ang.append(abs((d + 180.0) % 360.0 - 180.0))
+        ang180.append(abs((d + 90.0) % 180.0 - 90.0))  # the box as a box (polarity aside)
         for j in np.flatnonzero(vis >= 1):
             kp_err.append(float(np.linalg.norm(pk[j] - kps[j])))
     return {"found": np.array(found), "right_class": np.array(right), "obb_iou": np.array(iou),
-            "angle_err_deg": np.array(ang), "kp_err_px": np.array(kp_err, np.float64)}
+            "angle_err_deg": np.array(ang), "box_angle_err_deg": np.array(ang180),
+            "kp_err_px": np.array(kp_err, np.float64)}
 
 
 def summarise_det(r: dict) -> dict:
     ang = r["angle_err_deg"][np.isfinite(r["angle_err_deg"])]
+    box = r.get("box_angle_err_deg", r["angle_err_deg"])
+    box = box[np.isfinite(box)]
     kp = r["kp_err_px"]
 
     def q(a, p):
@@ -116,7 +123,9 @@ def summarise_det(r: dict) -> dict:
 
     return {"detection_rate": float(np.mean(r["right_class"])), "found_rate": float(np.mean(r["found"])),
             "obb_iou": float(np.mean(r["obb_iou"])), "angle_err_deg_median": q(ang, 50),
-            "angle_err_deg_p95": q(ang, 95), "kp_err_px_median": q(kp, 50), "kp_err_px_p95": q(kp, 95),
+            "angle_err_deg_p95": q(ang, 95), "box_angle_err_deg_median": q(box, 50),
+            "polarity_right": float(np.mean(ang < 90.0)) if len(ang) else float("nan"),
+            "kp_err_px_median": q(kp, 50), "kp_err_px_p95": q(kp, 95),
             "n_images": float(len(r["found"]))}
 
 
