@@ -1,7 +1,7 @@
 """Ship a trained model: copy its percept checkpoint into ``checkpoints/`` beside a model card.
 
     python -m percept.models.card run=outputs/train/unet_ring name=unet_ring \
-        shifted=datasets/ring_seg_shifted [out=checkpoints] [max_mb=10]
+        shifted=datasets/ring_seg_shifted [near=DATA] [out=checkpoints] [max_mb=10]
 
 The card (``<out>/<name>.md``) says what the model was trained on (dataset kind, size, seed,
 camera preset, checksum), the exact training command, the wall time and the machine, the
@@ -86,7 +86,7 @@ def _dataset_line(root: str | None) -> str:
 
 
 def write_card(run: str | Path, name: str, shifted: str | None = None, out: str | Path = "checkpoints",
-               max_mb: float = 10.0, note: str = "") -> Path:
+               max_mb: float = 10.0, note: str = "", near: str | None = None) -> Path:
     """Copy ``run/model.pt`` to ``out/<name>.pt`` and write ``out/<name>.md`` (see module doc)."""
     from percept.models.evaluate import evaluate_checkpoint
 
@@ -104,12 +104,24 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
     shutil.copyfile(src, dst)
     plot = plot_curve(t, v, metric, f"{name}: validation {metric}", out / f"{name}_val.png")
     shifted_metrics = evaluate_checkpoint(dst, shifted) if shifted else {}
-    if shifted_metrics:  # stored in the shipped file too (benchmarks/train.py reads them back)
+    near_metrics = evaluate_checkpoint(dst, near) if near else {}
+    if shifted_metrics or near_metrics:  # stored in the shipped file too (benchmarks/train.py reads them back)
         from percept.models.checkpoint import save_checkpoint
 
-        meta.extra["shifted_metrics"] = {k: float(v) for k, v in shifted_metrics.items()}
-        meta.extra["shifted_data"] = str(shifted)
+        for key, m, root in (("shifted", shifted_metrics, shifted), ("near", near_metrics, near)):
+            if m:
+                meta.extra[f"{key}_metrics"] = {k: float(v) for k, v in m.items()}
+                meta.extra[f"{key}_data"] = str(root)
         save_checkpoint(dst, model, meta)
+    if model.kind == "siamese":  # the seed's Table 3 layout, the model beside predicting zero
+        from percept.models.training.metrics import pose_table
+
+        def table(m: dict) -> str:
+            return pose_table(m) if m else "not measured"
+    else:
+        table = _table
+    near_section = (f"\n## Near the bottleneck (`{near}`: every pair within about 1 mm / 1 deg)\n\n{table(near_metrics)}\n"
+                    if near_metrics else "")
     cfg_text = (run / "config.yaml").read_text() if (run / "config.yaml").is_file() else ""
     data_root = next((ln.split(":", 1)[1].strip() for ln in cfg_text.splitlines()
                       if ln.strip().startswith("root:")), None)
@@ -128,12 +140,12 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
 
 ## Test split (the run's own held-out images)
 
-{_table(meta.test_metrics)}
+{table(meta.test_metrics)}
 
 ## Shifted split{f' (`{shifted}`)' if shifted else ''}
 
-{_table(shifted_metrics) if shifted_metrics else 'not measured'}
-
+{table(shifted_metrics) if shifted_metrics else 'not measured'}
+{near_section}
 ## Validation {metric} against wall-clock time
 
 ![validation curve]({plot.name})
@@ -145,13 +157,13 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
 
 def main(argv: list[str] | None = None) -> int:
     args = dict(a.split("=", 1) for a in (sys.argv[1:] if argv is None else argv))
-    unknown = set(args) - {"run", "name", "shifted", "out", "max_mb", "note"}
+    unknown = set(args) - {"run", "name", "shifted", "out", "max_mb", "note", "near"}
     if unknown or not {"run", "name"} <= set(args):
         print(f"usage: python -m percept.models.card run=DIR name=NAME [shifted=DATA] [out=checkpoints] "
               f"[max_mb=10] [note=TEXT]; unknown: {sorted(unknown)}", file=sys.stderr)
         return 1
     card = write_card(args["run"], args["name"], args.get("shifted"), args.get("out", "checkpoints"),
-                      float(args.get("max_mb", 10.0)), args.get("note", ""))
+                      float(args.get("max_mb", 10.0)), args.get("note", ""), args.get("near"))
     print(card)
     return 0
 
