@@ -16,7 +16,7 @@ measured pose. The entry is written to the bottleneck file
 Keys: task, out, controller (whose env overrides and detector are used; default ea_ctfvs),
 height (m, default 0.12, the seed's 12 cm; the D435's 12 cm minimum range is respected: the
 receptacle is then ~0.22 m from the camera), seed (the env reset seed, default 0), settle_s
-(default 1.0).
+(default 1.0), detector (a checkpoint in place of the controller's).
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-_KEYS = ("task", "out", "controller", "height", "seed", "settle_s")
+_KEYS = ("task", "out", "controller", "height", "seed", "settle_s", "detector")
 
 
 def _sha(path: str) -> str:
@@ -34,7 +34,7 @@ def _sha(path: str) -> str:
 
 
 def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed: int = 0,
-            settle_s: float = 1.0):
+            settle_s: float = 1.0, detector: str | None = None):
     """Drive to the true bottleneck of ``task`` and build its :class:`Bottleneck` entry."""
     from percept.control.base import controller_class
     from percept.control.ea_ctfvs_bottleneck import Bottleneck
@@ -50,6 +50,8 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
     from percept.strict import from_dict
 
     params = Catalog().raw("controller", controller).get("params") or {}
+    if detector:
+        params = {**params, "detector": detector}
     cfg = from_dict(controller_class(controller).Config, params, f"controller.{controller}")
     env = _make_env(demo_env_dict(task, controller))
     try:
@@ -100,7 +102,7 @@ def main(argv: list[str] | None = None):
         raise SystemExit("usage: python -m percept.eval.ea_ctfvs_capture task=NAME out=FILE.npz "
                          f"[controller=ea_ctfvs height=0.12 seed=0 settle_s=1.0]; unknown keys: {unknown}")
     bn = capture(args["task"], args.get("controller", "ea_ctfvs"), float(args.get("height", 0.12)),
-                 int(args.get("seed", 0)), float(args.get("settle_s", 1.0)))
+                 int(args.get("seed", 0)), float(args.get("settle_s", 1.0)), args.get("detector"))
     save_bottleneck(args["out"], bn)
     print(f"{bn.part}: box score {bn.info['score']:.3f}, {bn.info['plane_inliers']} plane points, "
           f"T_KE translation {np.round(1e3 * bn.T_KE[:3, 3], 2).tolist()} mm -> {args['out']}")
