@@ -4,7 +4,7 @@ description: >-
   alignment error and distractors, 50 poses per group. KVOIS and P2HNet are published-only
   rows; oracle and direct are our reference rows.
 episodes: 50
-pending: [dsub_a1, dsub_a2, dsub_a3, icp, icp_kpts, end_to_end, ea_ctfvs]
+pending: []
 tables:
   - title: "EA-CTFVS Table 2: success rates, 15 cm / 30 cm initial alignment error"
     source: seed 004, Table 2

@@ -11,6 +11,8 @@ One ``.npz`` holds an entry per part (keys ``<part>/<field>``), written by
   pipeline measured on that image (:mod:`percept.control.ea_ctfvs_coarse`);
 * ``T_BE`` (4, 4): the bottleneck end-effector pose of the capture (world; for reference only,
   the controller never reads it: the receptacle stands elsewhere in every episode);
+* ``T_KH`` (4, 4): the receptacle frame H in K at the capture (from the true receptacle pose:
+  the ``icp_kpts`` baseline's initial guess ``T_BH = T_BK T_KH``);
 * ``height`` () m: the bottleneck height above the seated pose (the insertion move);
 * ``info`` (): a JSON string (camera preset, the checkpoints' sha256, the capture's command).
 """
@@ -23,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 FIELDS = ("rgb", "corners", "T_KE", "T_BE", "height", "info")
+OPTIONAL = ("T_KH",)
 
 
 @dataclass
@@ -36,6 +39,7 @@ class Bottleneck:
     T_BE: np.ndarray
     height: float
     info: dict = field(default_factory=dict)
+    T_KH: np.ndarray | None = None
 
     @property
     def camera_preset(self) -> str:
@@ -61,8 +65,10 @@ def load_bottleneck(path: str | Path, part: str) -> Bottleneck:
     if missing:
         raise ValueError(f"{p}: entry {part!r} lacks {missing}")
     g = {f: data[f"{part}/{f}"] for f in FIELDS}
+    T_KH = data.get(f"{part}/T_KH")
     return Bottleneck(part, g["rgb"].astype(np.uint8), g["corners"].astype(float), g["T_KE"].astype(float),
-                      g["T_BE"].astype(float), float(g["height"]), json.loads(str(g["info"])))
+                      g["T_BE"].astype(float), float(g["height"]), json.loads(str(g["info"])),
+                      None if T_KH is None else T_KH.astype(float))
 
 
 def save_bottleneck(path: str | Path, bn: Bottleneck) -> Path:
@@ -75,6 +81,8 @@ def save_bottleneck(path: str | Path, bn: Bottleneck) -> Path:
     vals = {"rgb": np.asarray(bn.rgb, np.uint8), "corners": np.asarray(bn.corners, float),
             "T_KE": np.asarray(bn.T_KE, float), "T_BE": np.asarray(bn.T_BE, float),
             "height": np.asarray(float(bn.height)), "info": np.asarray(json.dumps(bn.info, sort_keys=True))}
+    if bn.T_KH is not None:
+        vals["T_KH"] = np.asarray(bn.T_KH, float)
     data.update({f"{bn.part}/{k}": v for k, v in vals.items()})
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".tmp.npz")

@@ -104,3 +104,22 @@ def test_bottleneck_file_round_trip_and_errors(tmp_path):
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="not a readable bottleneck file"):
         load_bottleneck(tmp_path / "bad.npz", "dsub_a1")
+
+
+def test_icp_recovers_a_pose_from_a_near_start_and_kabsch_is_exact():
+    from percept.control.icp import icp, kabsch
+    from percept.geometry.se3 import pose_error
+
+    rng = np.random.default_rng(0)
+    tmpl = np.concatenate([rng.uniform([-0.02, -0.01, 0], [0.02, 0.01, 0], (400, 3)),
+                           rng.uniform([-0.005, -0.004, -0.006], [0.005, 0.004, -0.006], (100, 3))])  # a face and a pocket floor
+    tmpl[:200, 2] += 0.004 * (tmpl[:200, 0] > 0)  # a step, so yaw and x are observable
+    T = make_pose(rot_z(0.2), [0.1, -0.05, 0.02])
+    scene = tmpl @ T[:3, :3].T + T[:3, 3] + 2e-4 * rng.standard_normal(tmpl.shape)
+    scene = np.concatenate([scene, rng.uniform(-0.3, 0.3, (300, 3))])  # clutter
+    np.testing.assert_allclose(kabsch(tmpl, tmpl @ T[:3, :3].T + T[:3, 3]), T, atol=1e-9)
+    res = icp(tmpl, scene, make_pose(rot_z(0.15), [0.103, -0.047, 0.02]))
+    d, a = pose_error(res.T_BH, T)
+    assert d < 1e-3 and a < np.deg2rad(1.0) and res.inliers > 0.9
+    far = icp(tmpl, scene, make_pose(rot_z(0.2 + np.pi), [0.2, 0.1, 0.02]))  # a start far off fails
+    assert pose_error(far.T_BH, T)[0] > 0.01

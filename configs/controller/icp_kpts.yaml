@@ -1,0 +1,10 @@
+description: >-
+  The seed's ICP w/ kpts baseline (Table 2): ICP initialised by the coarse stage's keypoint frame, then the same open-loop move and insertion.
+params:
+  bottleneck: demos/ea_ctfvs.npz
+  detector: checkpoints/obb_keypoint.pt
+  siamese: checkpoints/siamese_ei.pt   # unused (hashed with the cell like the other files)
+env:
+  obs_cameras: {hand: rgbd}
+  scene:
+    cameras: [{preset: d435_wrist, scale: 1.0}]
