@@ -1,0 +1,112 @@
+"""Control-loop benchmark of the vision controllers (one JSON object on the last line).
+
+For each controller (default: ea_ctfvs, end_to_end) on the D-sub tasks, runs ``--episodes``
+episodes under a perturbation (default ``alignment_15cm+distractors``) and reports, from the
+controller's own calls (CPU, the networks on ``threads`` torch threads):
+
+* milliseconds per control step: ``detect_vision`` / ``register_vision`` (coarse perception:
+  detector + keypoint frame, or ICP), ``fine_vision`` (a servo step: detector + Siamese net),
+  ``motion`` (steps that only move the set-point), median and p95, the first call of each
+  (torch warm-up) left out;
+* servo iterations (median) and how many episodes converged under the thresholds;
+* the true bottleneck error when the insertion starts (ground truth, for this metric only):
+  position (mm) and angle (deg) of the end-effector against the true bottleneck pose,
+  median over episodes; and the success count.
+
+    python benchmarks/control.py [--controllers ea_ctfvs end_to_end] [--tasks dsub_a1] [--episodes 3]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+import percept  # noqa: F401  (MUJOCO_GL)
+
+
+def run(controller: str, task: str, perturb: str, episode: int) -> dict:
+    from percept.control import TaskKnowledge, make_controller
+    from percept.eval.catalog import Catalog
+    from percept.eval.perturb import apply_effects
+    from percept.eval.runner import _make_env, deep_merge, episode_seed
+    from percept.geometry.se3 import pose_error
+    from percept.sim.parts.poses import bottleneck_pose
+
+    cat = Catalog()
+    spec, t_spec, p_spec = cat.controller(controller), cat.task(task), cat.perturb(perturb)
+    seed = episode_seed(0, task, episode)
+    env_dict, hooks = apply_effects(p_spec.effects, deep_merge(t_spec.env, spec.env), np.random.default_rng([seed, 1]))
+    env = _make_env(env_dict)
+    try:
+        for h in hooks:
+            h.before_reset(env, np.random.default_rng([seed, 1]))
+        obs = env.reset(seed)
+        ctrl = make_controller(spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance), spec.params)
+        ctrl.reset(obs)
+        ms: dict[str, list[float]] = {}
+        bn_err, failure, seen = None, None, set()
+        for _ in range(int(60 * env.cfg.control_hz)):
+            phase_before = getattr(ctrl, "phase", "")
+            n_vision = sum(len(v) for v in ctrl.trace().values())
+            t0 = time.perf_counter()
+            try:
+                act = ctrl.act(obs)
+            except Exception as exc:  # noqa: BLE001 - a perception failure ends the episode
+                failure = f"{type(exc).__name__}: {exc}"
+                break
+            dt_ms = 1e3 * (time.perf_counter() - t0)
+            if phase_before in ("detect", "register") or sum(len(v) for v in ctrl.trace().values()) > n_vision:
+                key = f"{phase_before}_vision"  # a step that ran the networks (or ICP)
+                if key not in seen:  # the first call warms torch up: not a control-rate figure
+                    seen.add(key)
+                    continue
+            else:
+                key = "motion"
+            ms.setdefault(key, []).append(dt_ms)
+            if bn_err is None and getattr(ctrl, "phase", "") == "insert":
+                h = getattr(ctrl, "bn").height
+                goal = env.receptacle_pose() @ bottleneck_pose(env.part, h, 0.0)
+                d, a = pose_error(env.info().T_BE, goal)  # the true end-effector pose
+                bn_err = (1e3 * d, float(np.rad2deg(a)))
+            if act.done:
+                break
+            obs = env.step(act.command)
+        info = env.info()
+        return {"ms": ms, "bottleneck_err": bn_err, "iterations": getattr(ctrl, "iteration", None),
+                "converged": bool(getattr(ctrl, "converged", False)), "success": bool(info.seated), "failure": failure}
+    finally:
+        env.close()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--controllers", nargs="+", default=["ea_ctfvs", "end_to_end"])
+    ap.add_argument("--tasks", nargs="+", default=["dsub_a1", "dsub_a2", "dsub_a3"])
+    ap.add_argument("--perturb", default="alignment_15cm+distractors")
+    ap.add_argument("--episodes", type=int, default=2)
+    a = ap.parse_args()
+    out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes}
+    for c in a.controllers:
+        runs = [run(c, t, a.perturb, e) for t in a.tasks for e in range(a.episodes)]
+        ms: dict[str, list[float]] = {}
+        for r in runs:
+            for k, v in r["ms"].items():
+                ms.setdefault(k, []).extend(v)
+        errs = np.array([r["bottleneck_err"] for r in runs if r["bottleneck_err"] is not None]).reshape(-1, 2)
+        its = [r["iterations"] for r in runs if r["iterations"] is not None]
+        out[c] = {"episodes": len(runs), "successes": sum(r["success"] for r in runs),
+                  "failures": [r["failure"] for r in runs if r["failure"]],
+                  "ms_per_step": {k: {"median": round(float(np.median(v)), 2), "p95": round(float(np.percentile(v, 95)), 2),
+                                      "n": len(v)} for k, v in ms.items()},
+                  "servo_iterations_median": float(np.median(its)) if its else None,
+                  "converged": sum(r["converged"] for r in runs),
+                  "bottleneck_err_mm_median": round(float(np.median(errs[:, 0])), 3) if len(errs) else None,
+                  "bottleneck_err_deg_median": round(float(np.median(errs[:, 1])), 3) if len(errs) else None}
+        print(f"{c}: {json.dumps(out[c])}", flush=True)
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
