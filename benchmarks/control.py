@@ -57,14 +57,12 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
                 failure = f"{type(exc).__name__}: {exc}"
                 break
             dt_ms = 1e3 * (time.perf_counter() - t0)
+            key = "motion"
             if phase_before in ("detect", "register") or sum(len(v) for v in ctrl.trace().values()) > n_vision:
                 key = f"{phase_before}_vision"  # a step that ran the networks (or ICP)
-                if key not in seen:  # the first call warms torch up: not a control-rate figure
-                    seen.add(key)
-                    continue
-            else:
-                key = "motion"
-            ms.setdefault(key, []).append(dt_ms)
+            if key in seen or key == "motion":
+                ms.setdefault(key, []).append(dt_ms)
+            seen.add(key)  # the first call of each vision kind warms torch up: not a control-rate figure
             if bn_err is None and getattr(ctrl, "phase", "") == "insert":
                 h = getattr(ctrl, "bn").height
                 goal = env.receptacle_pose() @ bottleneck_pose(env.part, h, 0.0)
