@@ -37,9 +37,10 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
-from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame
+from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
 from percept.control.motion import step_toward
-from percept.geometry.se3 import pose_error
+from percept.geometry.se3 import make_pose, pose_error
+from percept.geometry.so3 import rot_z
 from percept.sim.observation import Command, Observation
 
 
@@ -58,7 +59,10 @@ class EaCtfvsConfig(ScriptConfig):
     offset applied (the seed: 1). settle_s: wait after a set-point is reached before the next
     image (s); settle_tol: the measured pose must also be within this (m) of the set-point.
     v_servo, w_servo: speed limits of the coarse and servo moves (m/s, rad/s). threads: torch
-    threads of the networks (None: torch's default)."""
+    threads of the networks (None: torch's default). polarity_check: after the coarse move,
+    compare the live box with the bottleneck image's, as it is and turned by 180 deg
+    (:func:`~percept.control.ea_ctfvs_coarse.polarity_check`), and turn the coarse pose half a
+    turn about the face normal when the turned one matches better (once)."""
 
     checkpoint_params = ("bottleneck", "detector", "siamese")
 
@@ -78,6 +82,7 @@ class EaCtfvsConfig(ScriptConfig):
     v_servo: float = 0.1
     w_servo: float = 0.5
     threads: int | None = 1
+    polarity_check: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -130,7 +135,10 @@ class EaCtfvsController:
         self.iteration = self.attempts = 0
         self._reached_at: float | None = None
         self.converged = False
-        self._trace = {"pred_t_mm": [], "pred_r_deg": [], "pred_dx_mm": [], "pred_dy_mm": [], "pred_dz_mm": []}
+        self.T_BK: np.ndarray | None = None
+        self.polarity_done = not (self.cfg.coarse and self.cfg.polarity_check)
+        self._trace = {"pred_t_mm": [], "pred_r_deg": [], "pred_dx_mm": [], "pred_dy_mm": [], "pred_dz_mm": [],
+                       "polarity_ncc": [], "polarity_ncc_turned": []}
 
     def trace(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self._trace.items()}
@@ -174,7 +182,8 @@ class EaCtfvsController:
             kf = keypoint_frame(corners, img.depth, calib.K)
         except CoarseFailure as exc:
             raise ReceptacleNotDetected(f"coarse stage: {exc}") from exc
-        self.goal = obs.T_BE @ calib.T_EC @ kf.T_CK @ self.bn.T_KE
+        self.T_BK = obs.T_BE @ calib.T_EC @ kf.T_CK
+        self.goal = self.T_BK @ self.bn.T_KE
         self.phase = "coarse"
         return self._hold("coarse")
 
@@ -182,12 +191,22 @@ class EaCtfvsController:
         c = self.cfg
         rgb = self._frame(obs).rgb
         corners = self._detect(rgb)
-        if corners is None and self.siamese.masked:
+        if corners is None and (self.siamese.masked or not self.polarity_done):
             self.attempts += 1
             if self.attempts >= c.detect_attempts:
                 raise ReceptacleNotDetected(f"no {self.part.name} box in the live image (fine stage, iteration {self.iteration})")
             self._reached_at = obs.t  # wait one more settle period and look again
             return self._hold("fine")
+        if not self.polarity_done:
+            self.polarity_done = True
+            turned, ncc, ncc_t = polarity_check(rgb, corners, self.bn.rgb, self.bn.corners)
+            self._trace["polarity_ncc"].append(ncc)
+            self._trace["polarity_ncc_turned"].append(ncc_t)
+            if turned:  # the detector's corner order was half a turn off: so was the coarse pose
+                self.T_BK = self.T_BK @ make_pose(rot_z(np.pi))
+                self.goal = self.T_BK @ self.bn.T_KE
+                self.phase, self._reached_at = "coarse", None
+                return self._hold("coarse")
         off = self.siamese(self.reference, rgb, corners)
         t_mm = 1e3 * float(np.linalg.norm(off.t))
         r_deg = float(np.rad2deg(2 * np.arccos(np.clip(abs(off.q[0]), 0.0, 1.0))))

@@ -129,6 +129,48 @@ def keypoint_frame(corners: np.ndarray, depth: np.ndarray, K: Intrinsics, shrink
     return KeypointFrame(make_pose(R, kps[0]), kps, n, int(inl.sum()))
 
 
+def _box_crop(rgb: np.ndarray, corners: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Grey (h, w) float crop centred on the box centre (whole pixels), zero outside the box."""
+    h, w = size
+    H, W = rgb.shape[:2]
+    c = np.asarray(corners, float).reshape(4, 2)
+    cu, cv = np.floor(c.mean(0)).astype(int)
+    grey = rgb[..., :3].astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
+    m = np.zeros((H, W), bool)
+    v, u = quad_pixels(c, H, W)
+    m[v, u] = True
+    out = np.zeros((h, w), np.float32)
+    r0, c0 = cv - h // 2, cu - w // 2
+    rs, cs = slice(max(r0, 0), min(r0 + h, H)), slice(max(c0, 0), min(c0 + w, W))
+    out[rs.start - r0:rs.stop - r0, cs.start - c0:cs.stop - c0] = np.where(m[rs, cs], grey[rs, cs], 0.0)
+    return out
+
+
+def _ncc(a: np.ndarray, b: np.ndarray) -> float:
+    keep = (a != 0) & (b != 0)
+    if keep.sum() < 20:
+        return float("nan")
+    x, y = a[keep] - a[keep].mean(), b[keep] - b[keep].mean()
+    return float((x @ y) / max(np.sqrt((x @ x) * (y @ y)), 1e-9))
+
+
+def polarity_check(live_rgb: np.ndarray, live_corners: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndarray,
+                   size: tuple[int, int] = (160, 96)) -> tuple[bool, float, float]:
+    """Is the live box the reference's turned by 180 deg? (turned, ncc, ncc_turned).
+
+    The detector's polarity (which end of the box is corner0) is its weakest output at its
+    input size (a D-sub shell is a trapezoid only a pixel or two from its turned self there),
+    and a wrong polarity puts the coarse pose half a turn off, outside anything the fine net was
+    trained on. At the coarse bottleneck the full-resolution frame shows the shell at ~0.4 mm
+    per pixel: the OBB-masked grey crops of the live and the bottleneck image, each centred on
+    its box, are compared by normalised cross-correlation with the reference as it is and turned
+    by 180 deg about its box centre; the better match decides."""
+    live = _box_crop(live_rgb, live_corners, size)
+    ref = _box_crop(ref_rgb, ref_corners, size)
+    ncc, ncc_t = _ncc(live, ref), _ncc(live, ref[::-1, ::-1])
+    return bool(np.isfinite(ncc_t) and (not np.isfinite(ncc) or ncc_t > ncc)), ncc, ncc_t
+
+
 def bin2(image: np.ndarray) -> np.ndarray:
     """Halve an image's resolution by 2 x 2 box averaging ((H, W[, C]) -> (H/2, W/2[, C]),
     uint8 kept uint8): the hand camera's 640 x 480 frame as the 320 x 240 the detector was
@@ -141,4 +183,4 @@ def bin2(image: np.ndarray) -> np.ndarray:
     return np.rint(b).astype(np.uint8) if a.dtype == np.uint8 else b.astype(a.dtype)
 
 
-__all__ = ["CoarseFailure", "KeypointFrame", "bin2", "image_keypoints", "keypoint_frame", "quad_pixels"]
+__all__ = ["CoarseFailure", "KeypointFrame", "bin2", "image_keypoints", "keypoint_frame", "polarity_check", "quad_pixels"]

@@ -123,3 +123,21 @@ def test_icp_recovers_a_pose_from_a_near_start_and_kabsch_is_exact():
     assert d < 1e-3 and a < np.deg2rad(1.0) and res.inliers > 0.9
     far = icp(tmpl, scene, make_pose(rot_z(0.2 + np.pi), [0.2, 0.1, 0.02]))  # a start far off fails
     assert pose_error(far.T_BH, T)[0] > 0.01
+
+
+def test_polarity_check_tells_a_half_turned_box():
+    from percept.control.ea_ctfvs_coarse import polarity_check
+
+    rng = np.random.default_rng(3)
+    img = np.full((200, 240, 3), 90, np.uint8)
+    box = np.array([[100.0, 60.0], [140.0, 60.0], [140.0, 140.0], [100.0, 140.0]])
+    patch = rng.integers(0, 255, (80, 40, 1), dtype=np.uint8).repeat(3, 2)
+    patch[:20] = 250  # a bright end: the polarity
+    img[60:140, 100:140] = patch
+    turned = img.copy()
+    turned[60:140, 100:140] = patch[::-1, ::-1]
+    shifted = np.roll(img, (3, -2), (0, 1))
+    assert polarity_check(turned, box, img, box)[0] is True
+    assert polarity_check(img, box, img, box)[0] is False
+    ok, ncc, ncc_t = polarity_check(shifted, box + [-2, 3], img, box)
+    assert ok is False and ncc > 0.9 > ncc_t
