@@ -8,6 +8,9 @@ Physics: the env inserting the part straight down from the aligned in-hand pose 
 ``env_steps_per_s`` counts env.step overhead (set-point interpolation, checks,
 contact bookkeeping), ``raw_steps_per_s_pressed`` times mj_step alone from the
 pressed, seated state. Single process, so both are per core.
+``raw_steps_per_s_pressed_cpu`` divides by the process's CPU time instead of wall time, and
+each raw figure is the best of ``--repeats`` runs of 2000 steps: on a machine shared with
+other jobs the wall-clock rate drops with the load, the CPU-time rate much less.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ from percept.sim.parts import part_names
 from percept.sim.scene import CameraSpec, SceneConfig, default_cameras
 
 
-def physics(part: str, sim_s: float, press_N: float = 30.0) -> dict:
+def physics(part: str, sim_s: float, press_N: float = 30.0, repeats: int = 3) -> dict:
     """Approach, insert and press the seated part with ``press_N`` (the set-point below the
     seated pose by press_N / K_z), then hold: ``sim_s`` of sim time in all. The raw rate is
     timed from the pressed, seated state (the contact-heaviest moment of an insertion)."""
@@ -42,12 +45,17 @@ def physics(part: str, sim_s: float, press_N: float = 30.0) -> dict:
         obs = env.step(Command(T, 0.0))
     env_rate = n * env.n_steps / (time.perf_counter() - t0)
     info = env.info()
-    snap = mujoco.MjData(env.model)
-    mujoco.mj_copyData(snap, env.model, env.data)
-    t0 = time.perf_counter()
-    mujoco.mj_step(env.model, snap, nstep=2000)
-    raw_rate = 2000 / (time.perf_counter() - t0)
+    walls, cpus = [], []
+    for _ in range(repeats):
+        snap = mujoco.MjData(env.model)
+        mujoco.mj_copyData(snap, env.model, env.data)
+        t0, c0 = time.perf_counter(), time.process_time()
+        mujoco.mj_step(env.model, snap, nstep=2000)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    raw_rate, raw_cpu = 2000 / min(walls), 2000 / max(min(cpus), 1e-9)
     return {"env_steps_per_s": round(env_rate), "raw_steps_per_s_pressed": round(raw_rate),
+            "raw_steps_per_s_pressed_cpu": round(raw_cpu),
             "contacts_pressed": int(snap.ncon), "seated": bool(info.seated),
             "press_force_N": round(float(info.object_contact_force), 1),
             "peak_penetration_mm": round(1e3 * float(info.peak_penetration), 4)}
@@ -80,12 +88,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--parts", nargs="*", default=None)
     ap.add_argument("--quick", action="store_true", help="fewer render repeats, 2 s of physics")
+    ap.add_argument("--repeats", type=int, default=3, help="raw timing: best of this many runs of 2000 steps")
+    ap.add_argument("--physics-only", action="store_true", help="skip rendering and the scripted insertion")
     args = ap.parse_args()
     parts = args.parts or part_names()
     result = {"mujoco": mujoco.__version__, "physics": {}, "render": {}}
     for p in parts:
         print(f"physics {p}", file=sys.stderr)
-        result["physics"][p] = physics(p, 2.0 if args.quick else 3.0)
+        result["physics"][p] = physics(p, 2.0 if args.quick else 3.0, repeats=args.repeats)
+    rates = [v["raw_steps_per_s_pressed"] for v in result["physics"].values()]
+    result["physics_min_raw_steps_per_s_pressed"] = int(np.min(rates))
+    result["physics_min_raw_steps_per_s_pressed_cpu"] = int(np.min([v["raw_steps_per_s_pressed_cpu"]
+                                                                    for v in result["physics"].values()]))
+    if args.physics_only:
+        print(json.dumps(result))
+        return
     print("rendering", file=sys.stderr)
     result["render"] = rendering(10 if args.quick else 50)
     print("scripted insertion", file=sys.stderr)
@@ -95,8 +112,6 @@ def main() -> None:
     result["scripted_insertion"] = {"part": demo["part"], "success": demo["success"],
                                     "sim_time_s": round(demo["sim_time_s"], 2),
                                     "wall_time_s": round(time.perf_counter() - t0, 2)}
-    rates = [v["raw_steps_per_s_pressed"] for v in result["physics"].values()]
-    result["physics_min_raw_steps_per_s_pressed"] = int(np.min(rates))
     print(json.dumps(result))
 
 

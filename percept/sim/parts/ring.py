@@ -10,20 +10,48 @@ its top face) and A the **object** (held by its shank). Chosen dimensions (the
 seed gives only the outer diameter and the angles): B outer radius 21.5 mm,
 bore radius 17 mm, grooves 2 mm deep with chord widths 4.0, 2.5, 5.0, 3.0 and
 2.0 mm (uneven, as in the seed's figure), 8 mm mating depth; A's insert is
-0.2 mm smaller per side than the bore and grooves, with a 1 mm chamfer; its keys
-start 1.5 mm above the tip (above the chamfer), so the insert centres first and
-the keys then have to find their grooves. A seats when its 43 mm collar lands on
-B's face (B's floor is 1 mm deeper than A's tip). The keys enter only within about
-clearance / radius = 0.6 deg of yaw: the wrist's rotational stiffness (100 Nm/rad)
-is far too high for the key chamfers to turn the part.
+0.2 mm smaller per side than the bore (radially also than the groove floors), with a 1 mm
+chamfer; its keys start 1.5 mm above the tip (above the chamfer), so the insert centres
+first and the keys then have to find their grooves. A seats when its 43 mm collar lands
+on B's face (B's floor is 1 mm deeper than A's tip).
+
+Capture range. As on real keyed circular connectors, the keys are polarising, not
+locating: each key is ``key_clearance`` = 0.75 mm narrower per side than its groove (the
+2 mm groove takes a 0.5 mm key) while the round insert locates A radially to 0.2 mm. So A
+seats anywhere within the rigid yaw play, +-2.29 deg, and the keys' tips carry a 0.1 mm
+lead-in on both flanks. Lead-ins cannot turn the part much further: the wrist holds yaw
+at 100 Nm/rad, so 1 deg of turn costs 1.7 Nm, about 90 N on a key at 19 mm, while a key
+flank pressed at 40 N gives at most tan(45 - 16.7 deg) x 40 = 21 N (friction 0.3), and
+the work the press does down a 0.4 mm lead-in (16 mJ at 40 N) is less than the 30 mJ
+of wrist spring energy that 1.4 deg stores. With 0.4 mm lead-ins and 0.2 mm keyway
+play the keys entered only within 0.6 deg; 0.4 mm lead-ins with the wider play wound the
+wrist up at 2.5 deg and snapped in with 0.23 mm of penetration, 0.1 mm ones do not.
+Measured with :func:`percept.sim.testing.press_down` (in-hand start, guarded press at
+30 N, ``tests/sim/test_ring_capture.py``): dx, dy offsets (mm) and yaw (deg) of the start,
+1 = seated (final yaw within the play), 0 = stays on B's face (6.4 mm short), the deepest
+penetration in brackets where above 0.01 mm:
+
+=================================  ======================================
+start                              result
+=================================  ======================================
+yaw +-1, +-2, +2.2                 1
+yaw +2.5 / -2.5                    1 (turned in to 1.9 / 2.3 deg; 0.038 / 0.018 mm)
+yaw +-3, +4                        0
+dx or dy +-0.5, +1.0 (yaw 0)       1
+0.5 mm and +-2 deg, 1.0 mm and 2   1
+wrong groove: yaw 10, 28.8, 36     0
+turned round: yaw 180              0
+=================================  ======================================
 
 Collision: B's bore is a ring of box staves along the grooved outline (lands
 split into <= 18 deg staves, ~20 around; each groove adds two side staves and
 a floor stave moved out by the groove depth), plus a floor. The staves end 0.1 mm
 below B's face (three flat stop pads on the widest lands carry A's collar, which collides
 as three boxes over them) and 0.1 mm above the seated tip's chamfer: only that chamfer,
-inside A's cylinder, ever goes lower. A is a chamfered cylinder plus one chamfered
-convex key per protrusion.
+inside A's cylinder, ever goes lower. A is a chamfered cylinder (the chamfer a 128-sided
+convex mesh: with 24 sides the cylinder's face stood out of it as a 0.14 mm ledge that
+hung on B's rim, :data:`percept.sim.parts.shapes.FRUSTUM_SECTIONS`) plus one convex key
+per protrusion, its tip chamfered 0.4 mm radially and by the lead-in on its flanks.
 
 Holder: in the seed B is held by a gripping device on a second arm. Here B stands in a
 fixture: a base plate under it and two jaws clamping its outer wall from +-x, their tops
@@ -108,13 +136,16 @@ def _bore_shape(r_in: float, angles, widths, depth: float):
 
 
 def _key_mesh(angle: float, r_from: float, r_to: float, half_w: float, z0: float, z1: float,
-              chamfer: float) -> trimesh.Trimesh:
-    """Convex key: a radial box from r_from to r_to, +-half_w wide, z0..z1, chamfered at z0."""
+              chamfer: float, lead_in: float | None = None) -> trimesh.Trimesh:
+    """Convex key: a radial box from r_from to r_to, +-half_w wide, z0..z1, its z0 end
+    chamfered by ``chamfer`` radially and ``lead_in`` (default: ``chamfer``) on both flanks,
+    each over a height of ``chamfer``."""
+    lead_in = chamfer if lead_in is None else lead_in
     u, v = np.array([np.cos(angle), np.sin(angle)]), np.array([-np.sin(angle), np.cos(angle)])
     def ring(r_out, hw, z):
         return [np.r_[u * r_from - v * hw, z], np.r_[u * r_out - v * hw, z],
                 np.r_[u * r_out + v * hw, z], np.r_[u * r_from + v * hw, z]]
-    pts = ring(r_to - chamfer, half_w - chamfer, z0) + ring(r_to, half_w, z0 + chamfer) + ring(r_to, half_w, z1)
+    pts = ring(r_to - chamfer, half_w - lead_in, z0) + ring(r_to, half_w, z0 + chamfer) + ring(r_to, half_w, z1)
     return trimesh.convex.convex_hull(np.array(pts))
 
 
@@ -184,12 +215,14 @@ def ring_connector(
     shank_radius: float = 15.0e-3,
     mass: float = 0.1,
     n_staves: int = 20,  # 20 vs 32: same seating and yaw keying in the tests, ~25% faster physics
+    key_clearance: float = 0.75e-3,
+    key_lead_in: float = 0.1e-3,
 ) -> PartPair:
     """Yan's grooved ring B (receptacle) and keyed component A (object)."""
     name = "ring_connector"
     require_positive(name, outer_radius=outer_radius, inner_radius=inner_radius, groove_depth=groove_depth,
                      depth=depth, clearance=clearance, chamfer=chamfer, key_start=key_start, floor=floor,
-                     shank_radius=shank_radius, mass=mass)
+                     shank_radius=shank_radius, mass=mass, key_clearance=key_clearance, key_lead_in=key_lead_in)
     if inner_radius + groove_depth >= outer_radius - 1e-3:
         raise PartError(f"part {name!r}: inner_radius + groove_depth must stay 1 mm inside outer_radius")
     if key_start < chamfer or key_start >= depth - 1e-3:
@@ -198,8 +231,8 @@ def ring_connector(
         raise PartError(f"part {name!r}: n_staves={n_staves} too few for a round bore (>= 12)")
     angles = np.deg2rad(np.array(GROOVE_ANGLES_DEG))
     widths = np.array(GROOVE_WIDTHS)
-    if np.any(widths / 2 <= clearance + 0.3e-3):
-        raise PartError(f"part {name!r}: clearance {clearance} too large for the narrowest groove")
+    if np.any(widths / 2 - key_clearance < 0.25e-3):
+        raise PartError(f"part {name!r}: key_clearance {key_clearance} leaves the narrowest key under 0.5 mm")
 
     # --- B: receptacle ------------------------------------------------------
     outline = grooved_bore_outline(inner_radius, angles, widths, groove_depth, 2 * np.pi / n_staves)
@@ -234,14 +267,15 @@ def ring_connector(
                         [outer_radius, insert_len], [outer_radius, z_shank], [shank_radius, z_shank],
                         [shank_radius, z_shank + shank_h], [0, z_shank + shank_h]])
     body_vis = trimesh.creation.revolve(profile, sections=96)
-    keys_2d = [_key_rect(a, r_a - 1.0e-3, inner_radius + groove_depth - clearance, w / 2 - clearance)
+    keys_2d = [_key_rect(a, r_a - 1.0e-3, inner_radius + groove_depth - clearance, w / 2 - key_clearance)
                for a, w in zip(angles, widths)]
-    keys = [_key_mesh(a, r_a - 1.0e-3, inner_radius + groove_depth - clearance, w / 2 - clearance,
-                      key_start, insert_len, 0.4e-3) for a, w in zip(angles, widths)]
+    keys = [_key_mesh(a, r_a - 1.0e-3, inner_radius + groove_depth - clearance, w / 2 - key_clearance,
+                      key_start, insert_len, 0.4e-3, min(key_lead_in, (w / 2 - key_clearance) / 2))
+            for a, w in zip(angles, widths)]
     obj = PartBody(
         [VisualMesh("component_a", body_vis, A_RGBA, "object"),
          VisualMesh("protrusions", trimesh.util.concatenate(keys), KEY_RGBA, "object_feature")],
-        [Primitive("mesh", mesh=frustum_mesh(r_a - chamfer, r_a, chamfer)),
+        [Primitive("mesh", mesh=frustum_mesh(r_a - chamfer, r_a, chamfer, sections=128)),
          Primitive("cylinder", size=(r_a, (insert_len - chamfer) / 2), pos=(0, 0, (insert_len + chamfer) / 2)),
          *[Primitive("mesh", mesh=k) for k in keys],
          # The collar collides as three boxes over B's stop pads (visual collar stays round):
@@ -271,6 +305,7 @@ def ring_connector(
         params={"groove_angles": angles, "groove_angles_deg": np.array(GROOVE_ANGLES_DEG),
                 "groove_widths": widths, "groove_depth": groove_depth,
                 "ring_inner_radius": inner_radius, "ring_outer_radius": outer_radius,
-                "depth": depth, "chamfer": chamfer, "key_start": key_start, "bore_outline": outline},
+                "depth": depth, "chamfer": chamfer, "key_start": key_start, "bore_outline": outline,
+                "key_clearance": key_clearance, "key_lead_in": key_lead_in},
         notes="Yan et al. grooved ring connector: keyed component A into grooved ring B",
     )

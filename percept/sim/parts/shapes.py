@@ -114,8 +114,18 @@ def chamfer_staves(polygon: np.ndarray, chamfer: float, wall: float) -> list[Pri
     return out
 
 
-def frustum_mesh(r_bottom: float, r_top: float, height: float, sections: int = 24) -> trimesh.Trimesh:
-    """Convex truncated cone from z=0 (radius r_bottom) to z=height (r_top)."""
+#: Sides of a chamfer's frustum. Its end polygons are inscribed in the circles, so where a
+#: frustum meets a cylinder of the same radius the cylinder's end face stands out along each
+#: flat by the sagitta r (1 - cos(pi / n)), a ledge rigid parts lack: 0.14 mm at n = 24 on the
+#: ring's insert, which hung on B's rim 1.4 mm in when pressed 0.5 mm off-centre, so the ring
+#: uses 128 (0.005 mm). The DLR round peg keeps 24 (0.34 mm): pressed 0.3-2 mm off-centre it
+#: seats either way, and 128 sides against its 16 staves cost 30 % of its physics speed.
+FRUSTUM_SECTIONS = 24
+
+
+def frustum_mesh(r_bottom: float, r_top: float, height: float, sections: int = FRUSTUM_SECTIONS) -> trimesh.Trimesh:
+    """Convex truncated cone from z=0 (radius r_bottom) to z=height (r_top), ``sections``
+    sides with their vertices on the two circles (see :data:`FRUSTUM_SECTIONS`)."""
     ang = 2 * np.pi * np.arange(sections) / sections
     ring = np.stack([np.cos(ang), np.sin(ang)], axis=1)
     pts = np.concatenate(
