@@ -22,7 +22,7 @@ from percept.sim.success import is_seated, penetration_limit, seat_errors
 from percept.sim.randomize import Appearance, randomize_appearance
 from percept.sim.render import DepthNoise, SceneRenderer
 from percept.sim.robot import FloatingEndEffector
-from percept.sim.scene import Scene, SceneConfig, build_scene
+from percept.sim.scene import ImpactStepper, Scene, SceneConfig, build_scene
 from percept.sim.distractors import around, place_distractors
 
 
@@ -130,6 +130,7 @@ class InsertionEnv:
         self._is_rec_geom = np.zeros(m.ngeom, bool)
         self._is_rec_geom[m.geom_bodyid == m.body("receptacle").id] = True
         self._elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+        self.stepper = ImpactStepper(m, self.cfg.scene.impact_sink, self.cfg.scene.max_substeps)
         self.n_steps = max(1, round(1.0 / (self.cfg.control_hz * m.opt.timestep)))
         self.rng = np.random.default_rng(0)
         self.rngs: dict[str, np.random.Generator] = {}
@@ -245,7 +246,7 @@ class InsertionEnv:
                 T = self._T_BH0.copy()
                 T[:3, 3] += self.cfg.receptacle_motion.offset(d.time)
                 self._set_receptacle(T)
-            mujoco.mj_step(m, d, nstep=k)
+            self.stepper.step(d, k)
             if d.warning.number.any() or not np.isfinite(d.qacc).all():
                 bad = [mujoco.mjtWarning(i).name for i in np.flatnonzero(d.warning.number)]
                 raise SimulationError(f"simulation diverged at t={d.time:.3f}s (warnings: {bad or 'NaN state'})")
