@@ -43,6 +43,7 @@ MAX_DISTRACTORS = 8
 # seated, pressed parts run whole steps.
 IMPACT_SINK = 0.01e-3  # m
 MAX_SUBSTEPS = 16
+NEAR = 5e-3  # m: bounding spheres of object and receptacle (or the table top) this close count
 
 
 _CUSTOM_DEFAULTS = dict(mount="world", pos=(0.35, 0.0, 0.35), lookat=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0),
@@ -360,7 +361,8 @@ class ImpactStepper:
     box, m), and where a contact of time constant 2 dt would sink more than ``impact_sink``
     stopping it (v 2 dt / e) runs k = ceil(v 2 dt / (e impact_sink)) <= ``max_substeps``
     substeps instead, the time constant (solref[0]) of the part and table geoms divided by
-    k for them (SOLREF: two substeps). Time advances by one step either way.
+    k for them (SOLREF: two substeps). Time advances by one step either way. A part carried
+    fast far from the receptacle's bounding sphere and the table top takes whole steps.
 
     >>> round(np.e * IMPACT_SINK / (2 * 0.001) * 1e3, 1)  # mm/s above which a 1 ms step splits
     13.6
@@ -372,16 +374,19 @@ class ImpactStepper:
         self.impact_sink, self.max_substeps = float(impact_sink), int(max_substeps)
         body = model.body("object").id
         self.dof = int(model.jnt_dofadr[model.joint("object_free").id])
+        rec = model.body("receptacle").id
+        self.body, self.rec = body, rec
         self.radius = self._radius(model, body)
+        self.reach = self.radius + self._radius(model, rec, about_com=False) + NEAR
         # part (object, receptacle) and table collision geoms: the ones that carry SOLREF
-        rigid = np.isin(model.geom_bodyid, [0, body, model.body("receptacle").id]) & (model.geom_contype > 0)
+        rigid = np.isin(model.geom_bodyid, [0, body, rec]) & (model.geom_contype > 0)
         self.rigid = np.flatnonzero(rigid)
         self.substeps = 0  # counts split steps (diagnostics)
 
     @staticmethod
-    def _radius(model: mujoco.MjModel, body: int) -> float:
-        """Largest distance (m) from the body's centre of mass to a corner of one of its
-        collision geoms' bounding boxes (a bound on the lever of omega)."""
+    def _radius(model: mujoco.MjModel, body: int, about_com: bool = True) -> float:
+        """Largest distance (m) from the body's centre of mass (or its origin) to a corner
+        of one of its collision geoms' bounding boxes (a bound on the lever of omega)."""
         r = 0.0
         for g in np.flatnonzero((model.geom_bodyid == body) & (model.geom_contype > 0)):
             c = model.geom_aabb[g, :3]
@@ -390,7 +395,7 @@ class ImpactStepper:
             R = np.empty(9)
             mujoco.mju_quat2Mat(R, model.geom_quat[g])
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h + c
-            pts = corners @ R.reshape(3, 3).T + model.geom_pos[g] - model.body_ipos[body]
+            pts = corners @ R.reshape(3, 3).T + model.geom_pos[g] - (model.body_ipos[body] if about_com else 0.0)
             r = max(r, float(np.linalg.norm(pts, axis=1).max()))
         return r
 
@@ -402,11 +407,20 @@ class ImpactStepper:
             return
         dt, r, step = self.dt, self.radius, mujoco.mj_step
         lim = np.e * self.impact_sink / (2 * dt)  # m/s: faster than this, split
-        v = data.qvel[self.dof:self.dof + 6]  # a view: it follows the state
+        v = data.qvel[self.dof:self.dof + 6]  # views: they follow the state
+        com, origin = data.xipos[self.body], data.xpos[self.rec]
         for _ in range(n):
             vx, vy, vz, wx, wy, wz = v.tolist()
             speed = math.sqrt(vx * vx + vy * vy + vz * vz) + r * math.sqrt(wx * wx + wy * wy + wz * wz)
             if not speed > lim:  # (a NaN state steps on; the env reports the divergence)
+                step(m, data)
+                continue
+            # far from the receptacle and the table top (z = 0) nothing can be hit this step
+            px, py, pz = com.tolist()
+            qx, qy, qz = origin.tolist()
+            gap = speed * dt
+            if (pz - r > NEAR + gap and
+                    (px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2 > (self.reach + gap) ** 2):
                 step(m, data)
                 continue
             k = min(self.max_substeps, int(np.ceil(speed / lim)))
