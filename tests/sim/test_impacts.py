@@ -13,7 +13,7 @@ from percept.geometry.so3 import rot_y
 from percept.sim.env import Command, EnvConfig, InsertionEnv
 from percept.sim.parts import make_part, part_names
 from percept.sim.scene import SceneConfig
-from percept.sim.testing import CORE_PARTS, press_down
+from percept.sim.testing import press_down
 
 FAR = 0.1  # m: set-point this far below the seated pose; the guard (max_force) sets the force
 slow = pytest.mark.slow
@@ -28,10 +28,10 @@ def _check(r, name: str) -> None:
     assert r.max_penetration <= _rated(name), f"{r} (rated {_rated(name) * 1e3:.3f} mm)"
 
 
-# 80 mm/s set-point, then 40 N: DLR pegs sank 0.047-0.049 mm (rated 0.025), the gear 0.056
-# (the core parts that never sank past their rating, dsub_a3 and the ring, run with -m slow)
-@pytest.mark.parametrize("name", [n if n == "square_peg_square_hole" else pytest.param(n, marks=slow)
-                                  for n in part_names()])
+# 80 mm/s set-point, then 40 N: DLR pegs sank 0.047-0.049 mm (rated 0.025), the gear 0.056.
+# Every part under -m slow; the default run has the square peg's landing, with and without
+# sub-stepping, in test_substeps_only_where_fast.
+@pytest.mark.parametrize("name", [pytest.param(n, marks=slow) for n in part_names()])
 def test_landing_at_80mm_s(name):
     r = press_down(name, step=0.004, overtravel=FAR, max_force=40.0, hold_steps=20)
     assert r.seated, str(r)
