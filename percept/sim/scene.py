@@ -40,7 +40,11 @@ MAX_DISTRACTORS = 8
 # of the object moves fast enough to sink more than IMPACT_SINK is split into k <=
 # MAX_SUBSTEPS substeps, the part and table contacts' time constant divided by k with them:
 # k = ceil(v 2 dt / (e IMPACT_SINK)), splitting above 13.6 mm/s; presses at 10 mm/s and
-# seated, pressed parts run whole steps.
+# seated, pressed parts run whole steps. Measured on 12 wedged square-peg presses (worst of
+# 0.123 mm with whole steps): noslip 0.091, solimp (0.9999, 0.99995) 0.090, no multiccd 0.118,
+# libccd 0.115, pyramidal cone 0.144, impratio 10 0.094, 0.5 ms steps 0.033 (and 2x the cost
+# everywhere; snaps past the yaw limit still 0.11-0.25 mm); split steps 0.010. A margin does
+# not help: MuJoCo holds contacts at the margin and ignores those inside a gap.
 IMPACT_SINK = 0.01e-3  # m
 MAX_SUBSTEPS = 16
 NEAR = 5e-3  # m: bounding spheres of object and receptacle (or the table top) this close count
