@@ -22,7 +22,8 @@ from percept.sim.success import is_seated, penetration_limit, seat_errors
 from percept.sim.randomize import Appearance, randomize_appearance
 from percept.sim.render import DepthNoise, SceneRenderer
 from percept.sim.robot import FloatingEndEffector
-from percept.sim.scene import ImpactStepper, Scene, SceneConfig, build_scene
+from percept.sim.impacts import ImpactStepper
+from percept.sim.scene import Scene, SceneConfig, build_scene
 from percept.sim.distractors import around, place_distractors
 
 

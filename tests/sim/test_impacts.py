@@ -1,7 +1,7 @@
 """Contacts stay rigid through impacts (issue 7 item 1): parts that land fast, that slip off a
 rim under a 40 N guarded press and hit the walls, or that wedge and pivot in the grasp sink
 no deeper than min(0.05 mm, clearance / 4). Each case is one that sank 0.05-0.6 mm with
-whole 1 ms steps (:class:`percept.sim.scene.ImpactStepper` splits them now); measured before
+whole 1 ms steps (:class:`percept.sim.impacts.ImpactStepper` splits them now); measured before
 and after in the comments."""
 from __future__ import annotations
 
