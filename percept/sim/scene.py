@@ -189,7 +189,8 @@ class SceneConfig:
         if self.cone not in ("pyramidal", "elliptic"):
             raise ValueError(f"cone must be 'pyramidal' or 'elliptic', got {self.cone!r}")
         if self.impact_sink < 0 or self.max_substeps < 1:
-            raise ValueError(f"impact_sink must be >= 0 and max_substeps >= 1, got {self.impact_sink}, {self.max_substeps}")
+            raise ValueError(f"impact_sink must be >= 0 and max_substeps >= 1, "
+                             f"got {self.impact_sink}, {self.max_substeps}")
         if self.backgrounds < 0 or self.shadowsize < 0:
             raise ValueError(f"backgrounds and shadowsize must be >= 0, got {self.backgrounds}, {self.shadowsize}")
         if not 0 <= self.distractors <= MAX_DISTRACTORS:

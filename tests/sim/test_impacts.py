@@ -83,3 +83,10 @@ def test_substeps_only_where_fast():
     assert n_fast > 0 and pen <= rated, (n_fast, pen)
     n_off, pen_off = run(0.0, 0.004)
     assert n_off == 0 and pen_off > rated, pen_off  # 0.047 mm with whole steps
+
+
+def test_invalid_sub_stepping_is_refused():
+    with pytest.raises(ValueError, match="impact_sink"):
+        SceneConfig(impact_sink=-1e-5)
+    with pytest.raises(ValueError, match="max_substeps"):
+        SceneConfig(max_substeps=0)
