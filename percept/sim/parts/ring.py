@@ -28,14 +28,14 @@ play the keys entered only within 0.6 deg; 0.4 mm lead-ins with the wider play w
 wrist up at 2.5 deg and snapped in with 0.23 mm of penetration, 0.1 mm ones do not.
 Measured with :func:`percept.sim.testing.press_down` (in-hand start, guarded press at
 30 N, ``tests/sim/test_ring_capture.py``): dx, dy offsets (mm) and yaw (deg) of the start,
-1 = seated (final yaw within the play), 0 = stays on B's face (6.4 mm short), the deepest
-penetration in brackets where above 0.01 mm:
+1 = seated (final yaw within the play), 0 = stays on B's face (6.4 mm short); the deepest
+penetration was <= 0.007 mm in every case:
 
 =================================  ======================================
 start                              result
 =================================  ======================================
 yaw +-1, +-2, +2.2                 1
-yaw +2.5 / -2.5                    1 (turned in to 1.9 / 2.3 deg; 0.038 / 0.018 mm)
+yaw +2.5 / -2.5                    1 (ends at -1.8 / -2.0 deg: A turned in the grasp)
 yaw +-3, +4                        0
 dx or dy +-0.5, +1.0 (yaw 0)       1
 0.5 mm and +-2 deg, 1.0 mm and 2   1
