@@ -27,6 +27,7 @@ from percept.sim.parts.shapes import extrude, frustum_mesh, polygon_wall_staves,
 GEAR_RGBA = (0.62, 0.63, 0.66, 1.0)
 SHAFT_RGBA = (0.8, 0.81, 0.83, 1.0)
 BASE_RGBA = (0.3, 0.32, 0.36, 1.0)
+SEAT_RELIEF = 0.1e-3  # m
 
 
 def involute_gear_outline(module: float, teeth: int, pressure_angle: float = np.deg2rad(20.0),
@@ -108,7 +109,10 @@ def spur_gear_shaft(
     outline = involute_gear_outline(module, teeth)
     gear_shape = sg.Polygon(outline, [regular_polygon(r_bore, 64)[::-1]])
     gear_vis = extrude(gear_shape, face_width)
-    bore = polygon_wall_staves(regular_polygon(r_bore, n_staves), face_width, wall, z_top=face_width)
+    # The bore staves stop SEAT_RELIEF above the gear's bottom face, so only the 16 rim sectors
+    # land on the spacer: 16 contacts instead of 32 on the seated, pressed gear (raw physics
+    # 15.9k -> 20.4k steps/s, CPU time).
+    bore = polygon_wall_staves(regular_polygon(r_bore, n_staves), face_width - SEAT_RELIEF, wall, z_top=face_width)
     rim = _sector_meshes(r_bore + wall - 0.5e-3, ra, 16, 0.0, face_width)
     obj = PartBody([VisualMesh("gear", gear_vis, GEAR_RGBA, "object")],
                    [*bore, *(Primitive("mesh", mesh=m) for m in rim)], mass=mass)

@@ -25,7 +25,8 @@ flank pressed at 40 N gives at most tan(45 - 16.7 deg) x 40 = 21 N (friction 0.3
 the work the press does down a 0.4 mm lead-in (16 mJ at 40 N) is less than the 30 mJ
 of wrist spring energy that 1.4 deg stores. With 0.4 mm lead-ins and 0.2 mm keyway
 play the keys entered only within 0.6 deg; 0.4 mm lead-ins with the wider play wound the
-wrist up at 2.5 deg and snapped in with 0.23 mm of penetration, 0.1 mm ones do not.
+wrist up at 2.5 deg and snapped in with 0.23 mm of penetration (whole 1 ms steps), 0.1 mm ones
+do not.
 Measured with :func:`percept.sim.testing.press_down` (in-hand start, guarded press at
 30 N, ``tests/sim/test_ring_capture.py``): dx, dy offsets (mm) and yaw (deg) of the start,
 1 = seated (final yaw within the play), 0 = stays on B's face (6.4 mm short); the deepest
