@@ -18,6 +18,7 @@ import numpy as np
 
 from percept.geometry.camera import Intrinsics
 from percept.sim.cameras import DepthNoise, fov_intrinsics, get_preset
+from percept.sim.impacts import IMPACT_SINK, MAX_SUBSTEPS
 from percept.sim.parts import CLASS_IDS, PartBody, PartPair, make_part
 from percept.sim.randomize import add_background_bank
 from percept.sim.robot import ImpedanceParams, add_end_effector
@@ -153,6 +154,8 @@ class SceneConfig:
     distractors: number of distractor slots (<= 8), placed at reset by
       :func:`percept.sim.distractors.place_distractors`.
     cone: "pyramidal" or "elliptic" friction cone; impratio, noslip_iterations as MuJoCo.
+    impact_sink, max_substeps: adaptive sub-stepping of fast object motion (the sink, m, an
+      impact may cause; 0 = off; :class:`percept.sim.impacts.ImpactStepper`).
     shadowsize, offsamples: render quality. shadowsize: the key light's shadow map (256, as in
       the datasets, about doubles the CPU render time of a small frame; 0 = no shadows).
       offsamples: multisampling (0 is several times faster on the CPU renderer).
@@ -173,6 +176,8 @@ class SceneConfig:
     cone: str = "elliptic"
     impratio: float = 100.0  # elliptic cone: grasped-part creep 0.04 mm/s (10 -> 0.4 mm/s; pyramidal 10 mm/s)
     noslip_iterations: int = 0
+    impact_sink: float = IMPACT_SINK
+    max_substeps: int = MAX_SUBSTEPS
     shadowsize: int = 256
     offsamples: int = 0
     backgrounds: int = 24
@@ -183,6 +188,9 @@ class SceneConfig:
             raise ValueError(f"object_start must be 'in_hand' or 'table', got {self.object_start!r}")
         if self.cone not in ("pyramidal", "elliptic"):
             raise ValueError(f"cone must be 'pyramidal' or 'elliptic', got {self.cone!r}")
+        if self.impact_sink < 0 or self.max_substeps < 1:
+            raise ValueError(f"impact_sink must be >= 0 and max_substeps >= 1, "
+                             f"got {self.impact_sink}, {self.max_substeps}")
         if self.backgrounds < 0 or self.shadowsize < 0:
             raise ValueError(f"backgrounds and shadowsize must be >= 0, got {self.backgrounds}, {self.shadowsize}")
         if not 0 <= self.distractors <= MAX_DISTRACTORS:
