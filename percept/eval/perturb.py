@@ -162,6 +162,42 @@ class DepthNoiseEffect:
                               "dropout": self.dropout}
 
 
+@EFFECTS.register("hvs_start")
+@dataclass
+class HybridVSStart:
+    """Random initial poses of A and B for Yan's hybrid servoing cell (seed 002: "the poses of
+    component A and component B were initialized randomly within a certain range"; the range is
+    not given). B: its holder tilted uniformly in +-``holder_tilt_deg`` about world x and y,
+    turned uniformly in +-180 deg about z, moved in +-``holder_xy_mm`` and lifted by
+    ``holder_lift_mm`` (min, max) (``scene.receptacle_pos`` / ``receptacle_rpy``; the in-hand
+    start follows B, at the task's capture pose). A relative to B: translated uniformly in
+    +-``trans_mm`` along E's x and y and +-``depth_mm`` along E's z, tilted in +-``tilt_deg``
+    about E's x and y (added to ``start_offset_E``), and B turned by +-``yaw_deg`` about its own
+    axis where the start pose does not follow (``receptacle_yaw``), so the relative yaw turns
+    the ring about its centre and keeps it in view."""
+
+    holder_tilt_deg: float = 10.0
+    holder_xy_mm: float = 20.0
+    holder_lift_mm: list = field(default_factory=lambda: [40.0, 80.0])
+    trans_mm: float = 5.0
+    depth_mm: float = 10.0
+    tilt_deg: float = 2.5
+    yaw_deg: float = 30.0
+
+    def configure(self, env: dict, rng: np.random.Generator) -> None:
+        sc = env.setdefault("scene", {})
+        u = lambda a: float(rng.uniform(-a, a))  # noqa: E731
+        lo, hi = (float(v) for v in self.holder_lift_mm)
+        sc["receptacle_pos"] = [u(self.holder_xy_mm) * 1e-3, u(self.holder_xy_mm) * 1e-3, float(rng.uniform(lo, hi)) * 1e-3]
+        sc["receptacle_rpy"] = [float(np.deg2rad(u(self.holder_tilt_deg))), float(np.deg2rad(u(self.holder_tilt_deg))),
+                                float(rng.uniform(-np.pi, np.pi))]
+        off = [float(v) for v in env.get("start_offset_E", (0.0,) * 6)]
+        delta = [u(self.trans_mm) * 1e-3, u(self.trans_mm) * 1e-3, u(self.depth_mm) * 1e-3,
+                 float(np.deg2rad(u(self.tilt_deg))), float(np.deg2rad(u(self.tilt_deg))), 0.0]
+        env["start_offset_E"] = [a + b for a, b in zip(off, delta)]
+        env["receptacle_yaw"] = float(env.get("receptacle_yaw", 0.0)) + float(np.deg2rad(u(self.yaw_deg)))
+
+
 # --- runtime effects ------------------------------------------------------------------
 @EFFECTS.register("knock")
 @dataclass

@@ -77,7 +77,11 @@ class EnvConfig:
     :mod:`percept.sim.randomize`).
     receptacle_yaw: (rad) the receptacle stands rotated by this angle about its own z axis
     while T_BH_prior (and the in-hand start pose) still assume the configured pose: it
-    was moved after it was last located. A controller cannot read this from T_BE."""
+    was moved after it was last located. A controller cannot read this from T_BE.
+    start_offset_E: (x, y, z, rx, ry, rz) (m, rad) applied last to the in-hand start pose, in
+    the end-effector frame: ``T_BE <- T_BE @ make_pose(euler_xyz(rx, ry, rz), (x, y, z))``
+    (Yan's eye-in-hand start: retreat along E's z, shift along E's x, then a random 6-DoF
+    offset of A relative to a tilted B)."""
 
     scene: SceneConfig = field(default_factory=SceneConfig)
     control_hz: float = 20.0
@@ -94,6 +98,7 @@ class EnvConfig:
     settle_s: float = 0.3
     appearance: Appearance | None = None
     receptacle_yaw: float = 0.0
+    start_offset_E: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         if self.control_hz <= 0 or self.chunk_steps < 1:
@@ -181,6 +186,8 @@ class InsertionEnv:
             # Yaw about the hole's vertical axis, then translate (world frame).
             axis = make_pose(t=T_BH_nominal[:3, 3])
             T_BE = make_pose(t=[dx, dy, dz]) @ axis @ make_pose(rot_z(dyaw)) @ inv_pose(axis) @ T_BE
+            ex, ey, ez, erx, ery, erz = (float(v) for v in cfg.start_offset_E)
+            T_BE = T_BE @ make_pose(euler_xyz_to_mat(erx, ery, erz), [ex, ey, ez])
             r = self.rngs["in_hand"]
             st, sr = cfg.in_hand_sigma
             noise_E = make_pose(rot_y(r.normal(0.0, sr)), [r.normal(0.0, st), 0.0, r.normal(0.0, st)])
