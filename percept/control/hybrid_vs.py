@@ -80,7 +80,7 @@ class HybridVSConfig:
     kb: float = 0.6
     pivot: str = "camera"
     eps_mm: float = 0.05
-    eps_deg: float = 0.05
+    eps_deg: float = 0.1
     max_iterations: int = 20
     settle_s: float = 0.3
     v_move: float = 0.03

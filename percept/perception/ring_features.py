@@ -62,7 +62,9 @@ class FeatureConfig:
     dropped (groove notches), px. min_area_px: smallest ring area accepted, px. core_prob:
     ring pixels used for the plane must exceed this probability (away from the edges).
     ransac_threshold_m, ransac_iterations: the plane fit. min_depth_points: fewest plane points.
-    min_groove_points: shortest groove run kept (scan points)."""
+    min_groove_points: shortest groove run kept (scan points). band, band_n, band_margin: the
+    similar ellipses (k range, count) and the widening of a run's span (fraction) over which
+    a groove's angle is averaged (see ``_grooves``)."""
 
     k: float = 0.25
     n_scan: int = 720
@@ -74,6 +76,9 @@ class FeatureConfig:
     ransac_iterations: int = 100
     min_depth_points: int = 50
     min_groove_points: int = 2
+    band: tuple[float, float] = (0.0, 0.45)
+    band_n: int = 10
+    band_margin: float = 0.5
 
 
 @dataclass
@@ -159,28 +164,50 @@ def _similar_ellipse(outer: Ellipse, inner: Ellipse, k: float, centre: np.ndarra
                    inner.b + k * (outer.b - inner.b), outer.angle_rad)
 
 
-def _grooves(prob: np.ndarray, ell: Ellipse, centre: np.ndarray, K: Intrinsics, n: int,
-             min_run: int) -> tuple[np.ndarray, np.ndarray]:
-    """Scan the similar ellipse; (angles (G,), uv (G, 2)) of the runs off the ring."""
-    uv = ellipse_points(ell, n)
+def _grooves(prob: np.ndarray, outer: Ellipse, inner: Ellipse, centre: np.ndarray, K: Intrinsics,
+             cfg: "FeatureConfig") -> tuple[np.ndarray, np.ndarray]:
+    """Scan the similar ellipse k = ``cfg.k``; (angles (G,), uv (G, 2)) of the runs off the ring.
+
+    Each run of scan points with probability < 0.5 is one groove (eq. 4's parameter-angle
+    set). Its angle is the average direction of the groove area around the run: the
+    directions (from the centre, normalised image coordinates) of points on ``cfg.band_n``
+    similar ellipses with k in ``cfg.band`` over the run's parameter span (widened by
+    ``cfg.band_margin`` of its length on each side), weighted by 1 - probability. With
+    grooves only 3-8 px wide here, the weighted area average moves smoothly with the ring; the
+    two ends of a single scan run jump with the pixel grid (0.5-1.5 deg per groove)."""
+    n = cfg.n_scan
+    t = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    sim = _similar_ellipse(outer, inner, cfg.k, centre)
+    uv = ellipse_points(sim, n)
     off = _bilinear(prob, uv) < 0.5
     if off.all() or not off.any():
         return np.zeros(0), np.zeros((0, 2))
     # Start the scan on a ring point so that no run is split by the wrap of the parameter.
     start = int(np.flatnonzero(~off)[0])
-    order = (np.arange(n) + start) % n
-    xn = (uv[:, 0] - K.cx) / K.fx - (centre[0] - K.cx) / K.fx
-    yn = (uv[:, 1] - K.cy) / K.fy - (centre[1] - K.cy) / K.fy
-    ang = np.arctan2(yn, xn)
-    angles, pts, run = [], [], []
-    for i in list(order) + [order[0]]:
+    order = [(i + start) % n for i in range(n)] + [start]
+    runs, run = [], []
+    for i in order:
         if off[i]:
             run.append(i)
-            continue
-        if len(run) >= min_run:
-            angles.append(float(np.angle(np.exp(1j * ang[run]).mean())))
-            pts.append(uv[run].mean(axis=0))
-        run = []
+        else:
+            if len(run) >= cfg.min_groove_points:
+                runs.append(run)
+            run = []
+    band = [_similar_ellipse(outer, inner, k, centre) for k in np.linspace(*cfg.band, cfg.band_n)]
+    angles, pts = [], []
+    for run in runs:
+        t0, span = t[run[0]], float(wrap(t[run[-1]] - t[run[0]])) % (2 * np.pi)
+        m = cfg.band_margin * max(span, 2 * np.pi / n) + 2 * np.pi / n
+        tt = t0 - m + np.linspace(0.0, span + 2 * m, 4 * (len(run) + 4))
+        num = 0.0 + 0.0j
+        for e in band:
+            c, s_ = np.cos(e.angle_rad), np.sin(e.angle_rad)
+            x, y = e.a * np.cos(tt), e.b * np.sin(tt)
+            q = np.stack([e.cx + c * x - s_ * y, e.cy + s_ * x + c * y], axis=1)
+            w = 1.0 - _bilinear(prob, q)
+            num += (w * np.exp(1j * np.arctan2((q[:, 1] - centre[1]) / K.fy, (q[:, 0] - centre[0]) / K.fx))).sum()
+        angles.append(float(np.angle(num)))
+        pts.append(uv[run].mean(axis=0))
     return np.array(angles), np.array(pts).reshape(-1, 2)
 
 
@@ -208,8 +235,7 @@ def ring_features(prob: np.ndarray, depth: np.ndarray | None, K: Intrinsics,
     if not (inner.a < outer.a and inner.b < outer.b):
         raise NoRing("inner ellipse not inside the outer one")
     centre = np.array([(outer.cx + inner.cx) / 2, (outer.cy + inner.cy) / 2])
-    sim = _similar_ellipse(outer, inner, cfg.k, centre)
-    g_ang, g_uv = _grooves(prob, sim, centre, K, cfg.n_scan, cfg.min_groove_points)
+    g_ang, g_uv = _grooves(prob, outer, inner, centre, K, cfg)
 
     if depth is None:
         raise NoRing("no depth image (the plane normal needs depth)")

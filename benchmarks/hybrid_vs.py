@@ -1,0 +1,170 @@
+"""Hybrid visual servoing (seed 002) figures: features ms per frame, steps to converge, the true
+alignment error before insertion, success; JSON on stdout (one object).
+
+    python benchmarks/hybrid_vs.py [episodes=10] [controllers=hybrid_vs,pbvs,hybrid_vs_threshold]
+        [perturb=hvs_start,hvs_start+lighting] [frames=20] [out=FILE.jsonl]
+
+Each episode is the eval harness's episode (the ring_hvs task, the same seeds as
+``python eval.py suite=hybrid_vs``, :func:`percept.eval.runner.episode_seed`) run in this
+process, with ground truth read at one extra moment: when the controller leaves the camera
+alignment stage, the true pose of E relative to B is compared with the capture pose stored in
+the desired-image file (``truth.T_HE``), giving the alignment error the insertion starts from
+(position of E in mm, angle in deg, and the yaw about B's axis). Success is the harness's
+judge (seated, no physics violation). ``steps_to_converge``: the first alignment iteration at
+which every believed error component is below 0.1 mm / 0.1 deg (the controller's trace; None if
+never). ``frames``: frames for the feature-extraction timing (U-Net + features, 1 thread).
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def steps_to_converge(trace: dict, tol_mm: float = 0.1, tol_deg: float = 0.1) -> int | None:
+    """First alignment iteration whose believed errors are all below the tolerances."""
+    keys_mm, keys_deg = ("e_x_mm", "e_y_mm", "e_z_mm"), ("e_rx_deg", "e_ry_deg", "e_rz_deg")
+    n = len(trace.get("e_x_mm", []))
+    for i in range(n):
+        if all(abs(trace[k][i]) < tol_mm for k in keys_mm) and all(abs(trace[k][i]) < tol_deg for k in keys_deg):
+            return i
+    return None
+
+
+def run(task_name: str, ctrl_name: str, perturb: str, episode: int, seed: int = 0) -> dict:
+    """One episode as the harness runs it, plus the true alignment error at the hand-over."""
+    from percept.control import TaskKnowledge, make_controller
+    from percept.eval.catalog import Catalog
+    from percept.eval.perturb import apply_effects
+    from percept.eval.runner import _make_env, deep_merge, episode_seed, judge
+    from percept.geometry.se3 import inv_pose
+    from percept.geometry.so3 import rotation_angle, so3_log
+
+    cat = Catalog()
+    task, ctrl_spec, pert = cat.task(task_name), cat.controller(ctrl_name), cat.perturb(perturb)
+    s = episode_seed(seed, task.name, episode)
+    rng = np.random.default_rng([s, 1])
+    env_dict, hooks = apply_effects(pert.effects, deep_merge(task.env, ctrl_spec.env), rng)
+    env = _make_env(env_dict)
+    rec = {"controller": ctrl_name, "perturb": pert.name, "episode": episode, "seed": s, "failure": None}
+    try:
+        obs = env.reset(s)
+        ctrl = make_controller(ctrl_spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance),
+                               ctrl_spec.params)
+        T_HE_d = np.array(ctrl.desired.meta["truth"]["T_HE"])
+        failure = None
+        try:
+            ctrl.reset(obs)
+            steps = 0
+            while obs.t < task.max_sim_s:
+                was = ctrl.phase
+                a = ctrl.act(obs)
+                if was == "align" and ctrl.phase != "align":
+                    # hand-over: the measured pose the insertion starts from vs the capture pose
+                    T_HE = inv_pose(env.receptacle_pose()) @ env.ee.pose()
+                    dT = inv_pose(T_HE_d) @ T_HE
+                    rec.update(align_pos_mm=float(1e3 * np.linalg.norm(T_HE[:3, 3] - T_HE_d[:3, 3])),
+                               align_lateral_mm=float(1e3 * np.linalg.norm(T_HE[:2, 3] - T_HE_d[:2, 3])),
+                               align_angle_deg=float(np.rad2deg(rotation_angle(dT[:3, :3]))),
+                               align_yaw_deg=float(np.rad2deg(so3_log(dT[:3, :3])[2])))
+                if a.done:
+                    break
+                obs = env.step(a.command)
+                steps += 1
+            else:
+                failure = "timeout_sim"
+        except Exception as exc:  # noqa: BLE001 - the harness records it the same way
+            failure = f"controller raised: {type(exc).__name__}: {exc}"
+        info = env.info()
+        failure, ok = judge(failure, bool(info.seated), bool(info.physics_violation))
+        tr = ctrl.trace() if hasattr(ctrl, "_trace") and ctrl._trace else {}
+        rec.update(success=ok, failure=failure, iterations=len(tr.get("e_x_mm", [])),
+                   steps_to_converge=steps_to_converge(tr) if tr else None,
+                   e_pos_mm=tr.get("e_pos_mm"), e_rot_deg=tr.get("e_rot_deg"),
+                   feature_ms=float(np.median(tr["feature_ms"])) if tr.get("feature_ms") else None,
+                   sim_s=float(info.t))
+    finally:
+        env.close()
+    return rec
+
+
+def feature_timing(frames: int) -> dict:
+    """ms per frame of the U-Net + ring features on the desired image (1 torch thread)."""
+    from percept.control import TaskKnowledge, make_controller
+    from percept.geometry.camera import Intrinsics
+    from percept.sim.parts import make_part
+
+    ctrl = make_controller("hybrid_vs", TaskKnowledge(make_part("ring_connector"), 20.0), {})
+    d = ctrl.desired
+    k = np.load(ROOT / "demos/hybrid_vs" / d.meta["image"])["K"]
+    K = Intrinsics(k[0], k[1], k[2], k[3], int(k[4]), int(k[5]))
+    ctrl.features(d.rgb, d.depth, K)
+    out = {}
+    for name, fn in (("unet_ms", lambda: ctrl.segment(d.rgb)),
+                     ("features_ms", lambda: __import__("percept.perception.ring_features", fromlist=["x"]).ring_features(
+                         ctrl.segment(d.rgb).probability, d.depth, K)),):
+        ts = []
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(1e3 * (time.perf_counter() - t0))
+        out[name] = float(np.median(ts))
+    out["features_only_ms"] = out["features_ms"] - out["unet_ms"]
+    return out
+
+
+def summarize(recs: list[dict]) -> dict:
+    def med(key, only_ok=False):
+        v = [r[key] for r in recs if r.get(key) is not None and (r["success"] or not only_ok)]
+        return float(np.median(v)) if v else None
+
+    conv = [r["steps_to_converge"] for r in recs if r.get("steps_to_converge") is not None]
+    return {"episodes": len(recs), "success": int(sum(r["success"] for r in recs)),
+            "success_rate": float(np.mean([r["success"] for r in recs])) if recs else None,
+            "converged": len(conv), "steps_to_converge_median": float(np.median(conv)) if conv else None,
+            "iterations_median": med("iterations"),
+            "align_pos_mm_median": med("align_pos_mm"), "align_lateral_mm_median": med("align_lateral_mm"),
+            "align_angle_deg_median": med("align_angle_deg"),
+            "align_abs_yaw_deg_median": float(np.median([abs(r["align_yaw_deg"]) for r in recs if "align_yaw_deg" in r]))
+            if any("align_yaw_deg" in r for r in recs) else None,
+            "feature_ms_median": med("feature_ms"),
+            "failures": sorted({str(r["failure"]) for r in recs if r["failure"]})}
+
+
+def main(argv: list[str]) -> None:
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import torch
+
+    torch.set_num_threads(1)
+    args = dict(a.split("=", 1) for a in argv)
+    n = int(args.get("episodes", 10))
+    start = int(args.get("start", 0))
+    ctrls = args.get("controllers", "hybrid_vs,pbvs,hybrid_vs_threshold").split(",")
+    perts = args.get("perturb", "hvs_start,hvs_start+lighting").split(",")
+    out = Path(args["out"]) if "out" in args else None
+    result = {"task": "ring_hvs", "cells": {}}
+    if int(args.get("frames", 20)) > 0:
+        result["feature_timing"] = feature_timing(int(args.get("frames", 20)))
+    for p in perts:
+        for c in ctrls:
+            recs = []
+            for e in range(start, start + n):
+                r = run("ring_hvs", c, p, e)
+                recs.append(r)
+                if out is not None:
+                    with open(out, "a") as f:
+                        f.write(json.dumps(r) + "\n")
+            result["cells"][f"{c} x {p}"] = summarize(recs)
+    print(json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
