@@ -274,7 +274,7 @@ def groove_points_3d(f: RingFeatures, K: Intrinsics) -> tuple[np.ndarray, np.nda
     return np.arctan2(D @ ey, D @ ex), P
 
 
-def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2rad(12.0)) -> tuple[float, int]:
+def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2rad(8.0)) -> tuple[float, int]:
     """The rotation ``delta`` (rad, in [-pi, pi)) that best maps the desired groove angles onto
     the current ones (``current ~ desired + delta``, modulo 2 pi), and how many grooves it matches.
 
@@ -282,8 +282,10 @@ def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2
     scores the number of desired grooves with a current groove within ``tol`` of
     ``desired + delta`` (ties: smaller summed residual); the winner is refined by the circular
     mean of its matched residuals. Five unevenly spaced grooves have one best rotation; missing
-    or extra (spurious) detections only lower the count. Raises :class:`NoRing` if nothing can
-    be matched.
+    or extra (spurious) detections only lower the count. Caution, the seed's five angles are
+    nearly symmetric under a turn of ~230 deg: four of them then land within 6 deg of another
+    groove, so with one groove missed the true rotation wins only on the residuals. Raises
+    :class:`NoRing` if nothing can be matched.
 
     >>> d = np.deg2rad([10.26, 39.06, 138.60, 174.96, 270.54])
     >>> delta, n = match_grooves(wrap(d + np.deg2rad(-170.0)), d)
