@@ -4,7 +4,8 @@ From a ring-area probability map (the U-Net's, :class:`percept.perception.learne
 or a classical threshold, :mod:`percept.perception.ring_threshold`) and the depth image of one
 eye-in-hand frame:
 
-1. contours: the map is upsampled ``upsample`` x (bilinear) and cut at 0.5, so contour points
+1. contours: the map is upsampled ``upsample`` x (bilinear), cut at 0.5 and closed by a
+   1.5 px disc (a mask broken across the ring still encloses the bore), so contour points
    are sub-pixel; the outer contour of the largest component is the outer edge, its largest
    hole the inner edge (the paper: "the two contours containing most edge points");
 2. least-squares ellipses (eqs. 1-2, :func:`percept.geometry.fitting.fit_ellipse`); the inner
@@ -59,7 +60,8 @@ class NoRing(RuntimeError):
 class FeatureConfig:
     """k: similar-ellipse coefficient (seed: 0.25). n_scan: scan points on it. upsample: contour
     upsampling factor. inner_outlier_px: inner points this far outside the first inner fit are
-    dropped (groove notches), px. min_area_px: smallest ring area accepted, px. core_prob:
+    dropped (groove notches), px. close_px, min_hole: closing radius of the mask (px) and the
+    smallest bore / outer area ratio (see ``_contours``). min_area_px: smallest ring area accepted, px. core_prob:
     ring pixels used for the plane must exceed this probability (away from the edges).
     ransac_threshold_m, ransac_iterations: the plane fit. min_depth_points: fewest plane points.
     min_groove_points: shortest groove run kept (scan points). band, band_n, band_margin: the
@@ -69,6 +71,8 @@ class FeatureConfig:
     k: float = 0.25
     n_scan: int = 720
     upsample: int = 4
+    close_px: float = 1.5
+    min_hole: float = 0.3
     inner_outlier_px: float = 0.6
     min_area_px: int = 150
     core_prob: float = 0.9
@@ -116,13 +120,20 @@ def wrap(a):
     return (np.asarray(a, float) + np.pi) % (2 * np.pi) - np.pi
 
 
-def _contours(prob: np.ndarray, up: int) -> tuple[np.ndarray, np.ndarray, int]:
+def _contours(prob: np.ndarray, up: int, close_px: float = 1.5,
+              min_hole: float = 0.3) -> tuple[np.ndarray, np.ndarray, int]:
     """(outer (N, 2), inner (M, 2)) sub-pixel contour points in continuous pixel coordinates and
-    the ring's pixel count, from the probability map."""
+    the ring's pixel count, from the probability map. The upsampled mask is closed with a disc
+    of radius ``close_px`` (image px) first, so that a mask broken across the ring by a pixel
+    or two still encloses the bore; the bore (the largest hole) must cover at least
+    ``min_hole`` of the outer contour's area (the ring's is 0.63)."""
     H, W = prob.shape
     n_px = int(np.count_nonzero(prob > 0.5))
     big = cv2.resize(prob.astype(np.float32), (W * up, H * up), interpolation=cv2.INTER_LINEAR)
     m = (big > 0.5).astype(np.uint8)
+    if close_px > 0:
+        k = 2 * int(round(close_px * up)) + 1
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
     cs, hier = cv2.findContours(m, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if not cs:
         raise NoRing("no ring pixels in the mask")
@@ -133,6 +144,9 @@ def _contours(prob: np.ndarray, up: int) -> tuple[np.ndarray, np.ndarray, int]:
     if not holes:
         raise NoRing("the ring component has no inner contour (no hole)")
     hole = max(holes, key=lambda i: cv2.contourArea(cs[i]))
+    if cv2.contourArea(cs[hole]) < min_hole * cv2.contourArea(cs[best]):
+        raise NoRing(f"the ring component has no inner contour of the bore's size (largest hole "
+                     f"{cv2.contourArea(cs[hole]) / up ** 2:.0f} px, outer {cv2.contourArea(cs[best]) / up ** 2:.0f} px)")
     # Upsampled pixel index j covers [j, j+1) / up in image pixels; its centre is (j + 0.5) / up.
     to_px = lambda c: (c[:, 0, :].astype(float) + 0.5) / up  # noqa: E731
     return to_px(cs[best]), to_px(cs[hole]), n_px
@@ -220,7 +234,7 @@ def ring_features(prob: np.ndarray, depth: np.ndarray | None, K: Intrinsics,
     prob = np.asarray(prob, np.float32)
     if prob.shape != (K.height, K.width):
         raise ValueError(f"probability map of shape {prob.shape}, camera is {K.height} x {K.width}")
-    outer_pts, inner_pts, n_px = _contours(prob, cfg.upsample)
+    outer_pts, inner_pts, n_px = _contours(prob, cfg.upsample, cfg.close_px, cfg.min_hole)
     if n_px < cfg.min_area_px:
         raise NoRing(f"ring area {n_px} px < {cfg.min_area_px} px")
     if len(outer_pts) < 20 or len(inner_pts) < 20:

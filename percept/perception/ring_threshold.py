@@ -13,7 +13,7 @@ levels), so the sub-pixel contour step sees the same kind of map.
 >>> import numpy as np
 >>> img = np.zeros((20, 30, 3), np.uint8); img[5:15, 5:25] = 200
 >>> seg = ThresholdSegmenter()(img)
->>> int(seg.mask.sum()), seg.mask[10, 10], seg.mask[0, 0]
+>>> int(seg.mask.sum()), bool(seg.mask[10, 10]), bool(seg.mask[0, 0])
 (200, True, False)
 """
 from __future__ import annotations
