@@ -163,7 +163,29 @@ def main(argv: list[str]) -> None:
                     with open(out, "a") as f:
                         f.write(json.dumps(r) + "\n")
             result["cells"][f"{c} x {p}"] = summarize(recs)
+    print(table2(result), file=sys.stderr)
     print(json.dumps(result, indent=1))
+
+
+#: What the seed publishes for Table 2's layout (its numeric Table 2 entries are not in our copy).
+PUBLISHED = {"hybrid_vs": ("about 8 (Fig. 10)", "50/50"), "pbvs": ("about 10 (Fig. 15)", "successful (n not given)"),
+             "hybrid_vs_threshold": ("not run", "not run")}
+
+
+def table2(result: dict) -> str:
+    """The seed's Table 2 layout (steps, final position / orientation errors) as markdown, ours
+    beside the published figures."""
+    lines = ["| method | perturbation | steps to converge (paper) | steps to converge (ours, median) | "
+             "alignment error before insertion, mm / deg (ours, median) | success (paper) | success (ours) |",
+             "|---|---|---|---|---|---|---|"]
+    for key, c in result["cells"].items():
+        ctrl, pert = key.split(" x ")
+        steps, ok = PUBLISHED.get(ctrl, ("—", "—"))
+        fmt = lambda v, f: "—" if v is None else f.format(v)  # noqa: E731
+        lines.append(f"| {ctrl} | {pert} | {steps} | {fmt(c['steps_to_converge_median'], '{:.1f}')} "
+                     f"({c['converged']}/{c['episodes']} converged) | {fmt(c['align_pos_mm_median'], '{:.3f}')} / "
+                     f"{fmt(c['align_angle_deg_median'], '{:.3f}')} | {ok} | {c['success']}/{c['episodes']} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
