@@ -138,9 +138,7 @@ def summarize(recs: list[dict]) -> dict:
 
 
 def main(argv: list[str]) -> None:
-    import os
-
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    import percept  # noqa: F401  (chooses MUJOCO_GL before anything imports mujoco)
     import torch
 
     torch.set_num_threads(1)
