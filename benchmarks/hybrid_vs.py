@@ -3,6 +3,7 @@ alignment error before insertion, success; JSON on stdout (one object).
 
     python benchmarks/hybrid_vs.py [episodes=10] [controllers=hybrid_vs,pbvs,hybrid_vs_threshold]
         [perturb=hvs_start,hvs_start+lighting] [frames=20] [out=FILE.jsonl]
+    python benchmarks/hybrid_vs.py results=outputs/eval/hybrid_vs/results.jsonl [plot=FILE.png]
 
 Each episode is the eval harness's episode (the ring_hvs task, the same seeds as
 ``python eval.py suite=hybrid_vs``, :func:`percept.eval.runner.episode_seed`) run in this
@@ -13,6 +14,10 @@ the desired-image file (``truth.T_HE``), giving the alignment error the insertio
 judge (seated, no physics violation). ``steps_to_converge``: the first alignment iteration at
 which every believed error component is below 0.1 mm / 0.1 deg (the controller's trace; None if
 never). ``frames``: frames for the feature-extraction timing (U-Net + features, 1 thread).
+
+With ``results=``: no episodes are run; the eval suite's records give success, steps to
+converge and the believed error curves per alignment step (median and quartiles per step over
+the episodes of each cell, the seed's Figs. 10 and 15), drawn to ``plot`` if given.
 """
 from __future__ import annotations
 
@@ -137,12 +142,66 @@ def summarize(recs: list[dict]) -> dict:
             "failures": sorted({str(r["failure"]) for r in recs if r["failure"]})}
 
 
+def from_results(path: str, plot: str | None = None) -> dict:
+    """Success, steps to converge and per-step error curves from an eval suite's results.jsonl."""
+    cells: dict[str, list[dict]] = {}
+    for line in open(path):
+        r = json.loads(line)
+        cells.setdefault(f"{r['controller']} x {r['perturbation']}", []).append(r)
+    out = {}
+    curves = {}
+    for key, recs in sorted(cells.items()):
+        conv = [steps_to_converge(r["trace"]) for r in recs if r["trace"].get("e_x_mm")]
+        conv_ok = [c for c in conv if c is not None]
+        pos = [r["trace"]["e_pos_mm"] for r in recs if r["trace"].get("e_pos_mm")]
+        rot = [r["trace"]["e_rot_deg"] for r in recs if r["trace"].get("e_rot_deg")]
+        n = max((len(p) for p in pos), default=0)
+
+        def band(series):
+            rows = [[s[i] for s in series if len(s) > i] for i in range(n)]
+            return [[float(np.percentile(v, q)) for q in (25, 50, 75)] if v else None for v in rows]
+
+        curves[key] = (band(pos), band(rot))
+        out[key] = {"episodes": len(recs), "success": int(sum(r["success"] for r in recs)),
+                    "converged": len(conv_ok), "steps_to_converge_median": float(np.median(conv_ok)) if conv_ok else None,
+                    "steps_to_converge_p90": float(np.percentile(conv_ok, 90)) if conv_ok else None,
+                    "e_pos_mm_median_per_step": [b[1] if b else None for b in curves[key][0]][:12],
+                    "e_rot_deg_median_per_step": [b[1] if b else None for b in curves[key][1]][:12],
+                    "failures": sorted({str(r["failure"])[:80] for r in recs if r["failure"]})}
+    if plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+        for key, (pb, rb) in curves.items():
+            if not any(pb):
+                continue
+            for ax, b in zip(axes, (pb, rb)):
+                steps = [i for i, v in enumerate(b) if v]
+                med = [b[i][1] for i in steps]
+                line, = ax.plot(steps, med, label=key)
+                ax.fill_between(steps, [b[i][0] for i in steps], [b[i][2] for i in steps], alpha=0.2, color=line.get_color())
+        axes[0].set(xlabel="alignment step", ylabel="position error |e_xyz| (mm)", yscale="log",
+                    title="position error (cf. seed Figs. 10a / 15a)")
+        axes[1].set(xlabel="alignment step", ylabel="largest angle error (deg)", yscale="log",
+                    title="orientation error (cf. Figs. 10b / 15b)")
+        axes[1].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(plot, dpi=110)
+    return out
+
+
 def main(argv: list[str]) -> None:
     import percept  # noqa: F401  (chooses MUJOCO_GL before anything imports mujoco)
     import torch
 
     torch.set_num_threads(1)
     args = dict(a.split("=", 1) for a in argv)
+    if "results" in args:
+        print(json.dumps(from_results(args["results"], args.get("plot")), indent=1))
+        return
     n = int(args.get("episodes", 10))
     start = int(args.get("start", 0))
     ctrls = args.get("controllers", "hybrid_vs,pbvs,hybrid_vs_threshold").split(",")
