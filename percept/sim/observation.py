@@ -23,7 +23,8 @@ class ImpedanceParams:
     """Task-space impedance gains (Insert-One: K_t = 500 N/m, K_R = 100 Nm/rad, D = 2 sqrt(K)).
 
     K_t: (3,) translational stiffness along world x, y, z, N/m.
-    K_r: rotational stiffness, Nm/rad (isotropic).
+    K_r: rotational stiffness, Nm/rad: one value (isotropic) or (3,) about the tool axes
+      x, y, z (the DLR seed's 300/300/50; percept/sim/robot.py adds the extra torque term).
     D_t, D_r: damping (N s/m, Nm s/rad); ``None`` means 2 sqrt(K).
     overlay_force_amp / _freq: (3,) sinusoidal force overlay (N, Hz) as in the
       DLR seed's Table 1 (3/3/0 N at 1.5/2/- Hz); overlay_torque_amp/_freq likewise (Nm, Hz).
@@ -33,7 +34,7 @@ class ImpedanceParams:
     """
 
     K_t: tuple[float, float, float] = (500.0, 500.0, 500.0)
-    K_r: float = 100.0
+    K_r: float | tuple[float, float, float] = 100.0
     D_t: tuple[float, float, float] | None = None
     D_r: float | None = None
     overlay_force_amp: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -43,14 +44,16 @@ class ImpedanceParams:
     payload_kg: float | None = None
     grip_force: float = 30.0
 
-    def damping(self) -> tuple[np.ndarray, float]:
-        """(D_t (3,) N s/m, D_r Nm s/rad): the configured damping, 2 sqrt(K) where None."""
+    def damping(self) -> tuple[np.ndarray, float | np.ndarray]:
+        """(D_t (3,) N s/m, D_r Nm s/rad): the configured damping, 2 sqrt(K) where None
+        (D_r has K_r's shape, or D_r's own when given)."""
         K_t = np.asarray(self.K_t, float)
-        if K_t.shape != (3,) or np.any(K_t <= 0) or self.K_r <= 0:
+        K_r = np.asarray(self.K_r, float)
+        if K_t.shape != (3,) or np.any(K_t <= 0) or K_r.shape not in ((), (3,)) or np.any(K_r <= 0):
             raise ValueError(f"impedance stiffness must be positive: K_t={self.K_t}, K_r={self.K_r}")
         D_t = 2 * np.sqrt(K_t) if self.D_t is None else np.asarray(self.D_t, float)
-        D_r = 2 * np.sqrt(self.K_r) if self.D_r is None else float(self.D_r)
-        return D_t, D_r
+        D_r = 2 * np.sqrt(K_r) if self.D_r is None else np.asarray(self.D_r, float)
+        return D_t, (float(D_r) if D_r.ndim == 0 else D_r)
 
     @property
     def has_overlay(self) -> bool:
@@ -79,6 +82,17 @@ def _scalar(value, name: str, what: str = "one finite number") -> float | None:
     return None if a is None else float(a)
 
 
+def _rot(value, name: str) -> float | np.ndarray | None:
+    """A rotational gain: one number (isotropic) or (3,) about the tool axes x, y, z."""
+    if value is None:
+        return None
+    what = "one finite number (isotropic) or three (about the tool axes x, y, z)"
+    a = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    if a is not None and a.shape == (3,):
+        return _field(value, name, (3,), what)
+    return _scalar(value, name, what)
+
+
 @dataclass
 class Command:
     """What a controller commands for one control period (SI units, world frame B).
@@ -91,10 +105,12 @@ class Command:
     controller that wants other gains keeps sending them:
 
     stiffness_t: (3,) translational stiffness along world x, y, z (N/m, > 0).
-    stiffness_r: rotational stiffness (Nm/rad, > 0; isotropic, as the robot's).
+    stiffness_r: rotational stiffness (Nm/rad, > 0): one value (isotropic) or (3,) about the
+      tool axes x, y, z of the commanded frame (anisotropic, the DLR seed's 300/300/50).
     damping_t: (3,) translational damping (N s/m, >= 0); None = 2 sqrt(K_t) of the
       stiffness in force (commanded or configured; Insert-One eq. 11).
-    damping_r: rotational damping (Nm s/rad, >= 0); None = 2 sqrt(K_r) likewise.
+    damping_r: rotational damping (Nm s/rad, >= 0; scalar or (3,) likewise); None = 2 sqrt(K_r)
+      likewise (per axis).
     force: (3,) force overlay (N, world frame) applied at the TCP, added to the impedance
       law ``F = K_t (x_d - x) - D_t xdot + force`` (on top of any configured sinusoidal
       overlay and the payload compensation). A constant push (Insert-One's press, the
@@ -107,9 +123,9 @@ class Command:
     T_BE: np.ndarray
     gripper: float
     stiffness_t: np.ndarray | None = None
-    stiffness_r: float | None = None
+    stiffness_r: float | np.ndarray | None = None
     damping_t: np.ndarray | None = None
-    damping_r: float | None = None
+    damping_r: float | np.ndarray | None = None
     force: np.ndarray | None = None
     torque: np.ndarray | None = None
 
@@ -124,9 +140,8 @@ class Command:
         self.gripper = g
         self.stiffness_t = _vec3(self.stiffness_t, "stiffness_t")
         self.damping_t = _vec3(self.damping_t, "damping_t")
-        iso = "one finite number (rotational impedance is isotropic)"
-        self.stiffness_r = _scalar(self.stiffness_r, "stiffness_r", iso)
-        self.damping_r = _scalar(self.damping_r, "damping_r", iso)
+        self.stiffness_r = _rot(self.stiffness_r, "stiffness_r")
+        self.damping_r = _rot(self.damping_r, "damping_r")
         self.force = _vec3(self.force, "force")
         self.torque = _vec3(self.torque, "torque")
         for name in ("stiffness_t", "stiffness_r"):
@@ -143,13 +158,14 @@ class Command:
         """Whether this command overrides any stiffness or damping."""
         return any(v is not None for v in (self.stiffness_t, self.stiffness_r, self.damping_t, self.damping_r))
 
-    def gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> tuple[np.ndarray, float, np.ndarray, float]:
+    def gains(self, K_t: np.ndarray, K_r, D_t: np.ndarray, D_r) -> tuple:
         """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) in force for this period,
         given the robot's configured ones: the commanded values, the configured ones where
         None; a damping left None follows 2 sqrt(K) of a commanded stiffness, else it is the
         configured damping."""
         K_t1 = np.asarray(K_t, float) if self.stiffness_t is None else self.stiffness_t
-        K_r1 = float(K_r) if self.stiffness_r is None else self.stiffness_r
+        K_r1 = (float(K_r) if np.ndim(K_r) == 0 else np.asarray(K_r, float)) if self.stiffness_r is None \
+            else self.stiffness_r
         if self.damping_t is not None:
             D_t1 = self.damping_t
         else:
@@ -157,7 +173,8 @@ class Command:
         if self.damping_r is not None:
             D_r1 = self.damping_r
         else:
-            D_r1 = float(D_r) if self.stiffness_r is None else 2 * np.sqrt(K_r1)
+            D_r1 = (float(D_r) if np.ndim(D_r) == 0 else np.asarray(D_r, float)) if self.stiffness_r is None \
+                else 2 * np.sqrt(K_r1)
         return K_t1, K_r1, D_t1, D_r1
 
 

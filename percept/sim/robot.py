@@ -11,7 +11,15 @@ spring (reference = commanded pose), the damping D is joint damping integrated
 implicitly by ``implicitfast`` and gravity is compensated by ``gravcomp``.
 For these Cartesian joints, joint space *is* task space, so
 ``F = K (x_d - x) - D xdot`` and ``tau = K_R log(R_d R^T) - D_R omega`` hold
-exactly (rotational stiffness is isotropic: MuJoCo ball springs are scalar).
+exactly. MuJoCo ball springs are scalar, so an *anisotropic* rotational stiffness
+(the DLR seed's 300/300/50 Nm/rad about the tool axes) is the ball spring at the smallest
+of the three plus the extra torque term: three actuators on the TCP site with the
+commanded pose as reference site (a mocap body ``ee_ref`` that follows the set-point),
+whose length is the rotation of the TCP relative to the set-point about one axis of the
+set-point's frame, and whose bias ``-(K_i - K_min) length - (D_i - D_min) velocity``
+is the missing spring and damper about that axis (the damping part is integrated
+implicitly by ``implicitfast`` like the joint damping). With isotropic gains their
+coefficients are zero and the law is the ball joint's alone.
 The configured gains (:class:`ImpedanceParams`) hold unless a
 :class:`~percept.sim.observation.Command` sets others for its control period
 (:meth:`FloatingEndEffector.set_gains`); a commanded wrench overlay is an external force
@@ -54,8 +62,23 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
         ax[i] = 1
         ee.add_joint(name=f"ee_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=ax,
                      stiffness=[imp.K_t[i], 0, 0], damping=[D_t[i], 0, 0], armature=0.5)
+    K_r = np.broadcast_to(np.asarray(imp.K_r, float), (3,))
+    D_r3 = np.broadcast_to(np.asarray(D_r, float), (3,))
     ee.add_joint(name="ee_rot", type=mujoco.mjtJoint.mjJNT_BALL,
-                 stiffness=[imp.K_r, 0, 0], damping=[D_r, 0, 0], armature=0.005)
+                 stiffness=[float(K_r.min()), 0, 0], damping=[float(D_r3.min()), 0, 0], armature=0.005)
+    ee.add_site(name="tcp", pos=[0, 0, 0], size=[0.002, 0, 0], group=5)
+    # The set-point as a frame: reference of the anisotropic rotational spring (see module doc).
+    ref = spec.worldbody.add_body(name="ee_ref", mocap=True)
+    ref.add_site(name="ee_ref_site", pos=[0, 0, 0], size=[0.002, 0, 0], group=5)
+    for i, axis in enumerate(("x", "y", "z")):
+        gear = [0.0] * 6
+        gear[3 + i] = 1.0
+        a = spec.add_actuator(name=f"ee_rot_{axis}", target="tcp", refsite="ee_ref_site",
+                              trntype=mujoco.mjtTrn.mjTRN_SITE, gear=gear)
+        a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        a.gainprm[0] = 0.0
+        a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        a.biasprm[:3] = [0.0, -float(K_r[i] - K_r.min()), -float(D_r3[i] - D_r3.min())]
 
     hand = ee.add_body(name="hand", gravcomp=1.0)
     hand.add_site(name="ft_site", pos=[0, 0, 0.06], size=[0.005, 0, 0])
@@ -105,10 +128,10 @@ class EndEffector(Protocol):
     impedance controller can implement the same methods and replace the floating body."""
 
     def target_path(self, T0: np.ndarray, T1: np.ndarray) -> Callable[[float], None]: ...
-    def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None: ...
+    def set_gains(self, K_t: np.ndarray, K_r, D_t: np.ndarray, D_r) -> None: ...
     def restore_gains(self) -> None: ...
-    def gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]: ...
-    def configured_gains(self) -> tuple[np.ndarray, float, np.ndarray, float]: ...
+    def gains(self) -> tuple: ...
+    def configured_gains(self) -> tuple: ...
     def set_gripper(self, width: float) -> None: ...
     def set_overlay(self, t: float, gripper_closed: bool, force: np.ndarray | None = None,
                     torque: np.ndarray | None = None) -> None: ...
@@ -144,20 +167,34 @@ class FloatingEndEffector:
         self.dof_t = np.array([m.jnt_dofadr[j] for j in jids])
         r = m.jnt_dofadr[self.jid_r]
         self.dof_r = np.arange(r, r + 3)
+        self.rot_act = np.array([m.actuator(f"ee_rot_{a}").id for a in "xyz"])
+        self.ref_mocap = m.body_mocapid[m.body("ee_ref").id]
         # The compiled (configured) gains, restored bit for bit when a Command sets none.
         self._configured = self._read_gains()
+        self._configured_ball = (m.jnt_stiffness[self.jid_r].copy(), m.dof_damping[self.dof_r].copy())
+        self._configured_bias = m.actuator_biasprm[self.rot_act].copy()
         self._gains_changed = False
 
-    def _read_gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    def _read_gains(self) -> tuple[np.ndarray, float | np.ndarray, np.ndarray, np.ndarray]:
+        """(K_t (3,), K_r, D_t (3,), D_r (3,)): K_r a float when isotropic, else (3,) about the
+        set-point's x, y, z; D_r per axis (the ball damping plus the extra damper)."""
         m = self.model
-        return (m.jnt_stiffness[self.jid_t].copy(), float(m.jnt_stiffness[self.jid_r]),
-                m.dof_damping[self.dof_t].copy(), m.dof_damping[self.dof_r].copy())
+        bias = m.actuator_biasprm[self.rot_act]
+        K_r = float(m.jnt_stiffness[self.jid_r]) - bias[:, 1]
+        D_r = m.dof_damping[self.dof_r].copy() - bias[:, 2]
+        K_r_out: float | np.ndarray = float(K_r[0]) if np.all(K_r == K_r[0]) else K_r
+        return m.jnt_stiffness[self.jid_t].copy(), K_r_out, m.dof_damping[self.dof_t].copy(), D_r
 
     # --- commands ----------------------------------------------------------
+    def _set_ref(self, p: np.ndarray, q: np.ndarray) -> None:
+        self.model.qpos_spring[self.qadr] = p
+        self.model.qpos_spring[self.qadr_rot:self.qadr_rot + 4] = q
+        self.data.mocap_pos[self.ref_mocap] = p
+        self.data.mocap_quat[self.ref_mocap] = q
+
     def set_pose_target(self, T_BE: np.ndarray) -> None:
         """Move the impedance set-point (spring reference) to ``T_BE`` (world frame)."""
-        self.model.qpos_spring[self.qadr] = T_BE[:3, 3]
-        self.model.qpos_spring[self.qadr_rot:self.qadr_rot + 4] = mat_to_quat(T_BE[:3, :3])
+        self._set_ref(T_BE[:3, 3], mat_to_quat(T_BE[:3, :3]))
 
     def target_path(self, T0: np.ndarray, T1: np.ndarray):
         """A function s in [0, 1] -> set the target on the straight line T0 -> T1
@@ -168,49 +205,59 @@ class FloatingEndEffector:
             q1 = -q1
         cos = float(np.clip(np.dot(q0, q1), -1.0, 1.0))
         theta = np.arccos(cos)
-        sp = self.model.qpos_spring
-        a, r = self.qadr, self.qadr_rot
 
         def apply(s: float) -> None:
-            sp[a] = p0 + (p1 - p0) * s
+            p = p0 + (p1 - p0) * s
             if theta < 1e-9:
-                sp[r:r + 4] = q1
+                q = q1
             else:
-                sp[r:r + 4] = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
+                q = (np.sin((1 - s) * theta) * q0 + np.sin(s * theta) * q1) / np.sin(theta)
+            self._set_ref(p, q)
 
         return apply
 
-    def set_gains(self, K_t: np.ndarray, K_r: float, D_t: np.ndarray, D_r: float) -> None:
-        """Task-space stiffness K_t (3,) N/m along world x, y, z and K_r Nm/rad, damping
-        D_t (3,) N s/m and D_r Nm s/rad, from now on (a commanded impedance). For these
+    def set_gains(self, K_t: np.ndarray, K_r, D_t: np.ndarray, D_r) -> None:
+        """Task-space stiffness K_t (3,) N/m along world x, y, z and K_r Nm/rad (a scalar, or
+        (3,) about the tool axes x, y, z of the set-point frame), damping D_t (3,) N s/m and
+        D_r Nm s/rad (scalar or (3,) likewise), from now on (a commanded impedance). For the
         Cartesian joints they are the joints' spring and damping, so the law
-        ``F = K (x_d - x) - D xdot`` holds with the new gains at the next physics step."""
+        ``F = K (x_d - x) - D xdot`` holds with the new gains at the next physics step; an
+        anisotropic K_r / D_r puts its smallest value on the ball joint and the rest on the
+        three rotational actuators (module docstring)."""
         m = self.model
+        K3 = np.broadcast_to(np.asarray(K_r, float), (3,))
+        D3 = np.broadcast_to(np.asarray(D_r, float), (3,))
         m.jnt_stiffness[self.jid_t] = np.asarray(K_t, float)
-        m.jnt_stiffness[self.jid_r] = float(K_r)
+        m.jnt_stiffness[self.jid_r] = float(K3.min())
         m.dof_damping[self.dof_t] = np.asarray(D_t, float)
-        m.dof_damping[self.dof_r] = float(D_r)
+        m.dof_damping[self.dof_r] = float(D3.min())
+        m.actuator_biasprm[self.rot_act, 1] = -(K3 - K3.min())
+        m.actuator_biasprm[self.rot_act, 2] = -(D3 - D3.min())
         self._gains_changed = True
 
     def restore_gains(self) -> None:
         """Back to the configured impedance (exactly the compiled values)."""
         if self._gains_changed:
             m = self.model
-            K_t, K_r, D_t, D_r = self._configured
+            K_t, _, D_t, _ = self._configured
             m.jnt_stiffness[self.jid_t] = K_t
-            m.jnt_stiffness[self.jid_r] = K_r
+            m.jnt_stiffness[self.jid_r] = self._configured_ball[0]
             m.dof_damping[self.dof_t] = D_t
-            m.dof_damping[self.dof_r] = D_r
+            m.dof_damping[self.dof_r] = self._configured_ball[1]
+            m.actuator_biasprm[self.rot_act] = self._configured_bias
             self._gains_changed = False
 
-    def gains(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
-        """(K_t (3,), K_r, D_t (3,), D_r (3,)) now in force (N/m, Nm/rad, N s/m, Nm s/rad)."""
+    def gains(self) -> tuple[np.ndarray, float | np.ndarray, np.ndarray, np.ndarray]:
+        """(K_t (3,), K_r, D_t (3,), D_r (3,)) now in force (N/m, Nm/rad, N s/m, Nm s/rad);
+        K_r is a float when isotropic, else (3,) about the set-point's axes."""
         return self._read_gains()
 
-    def configured_gains(self) -> tuple[np.ndarray, float, np.ndarray, float]:
-        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) as configured (compiled)."""
+    def configured_gains(self) -> tuple[np.ndarray, float | np.ndarray, np.ndarray, float | np.ndarray]:
+        """(K_t (3,) N/m, K_r Nm/rad, D_t (3,) N s/m, D_r Nm s/rad) as configured (compiled);
+        K_r / D_r scalars when isotropic."""
         K_t, K_r, D_t, D_r = self._configured
-        return K_t.copy(), K_r, D_t.copy(), float(D_r[0])
+        D_out = float(D_r[0]) if np.all(D_r == D_r[0]) else D_r.copy()
+        return K_t.copy(), (K_r if np.ndim(K_r) == 0 else K_r.copy()), D_t.copy(), D_out
 
     def set_gripper(self, width: float) -> None:
         """Command finger opening ``width`` (m, 0 = close with full force)."""

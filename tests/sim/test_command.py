@@ -17,7 +17,7 @@ PART = "round_peg_round_hole"
 
 @pytest.mark.parametrize("field, value", [
     ("stiffness_t", [500.0, 500.0]), ("stiffness_t", [500.0, np.inf, 500.0]), ("stiffness_t", [0.0, 1.0, 1.0]),
-    ("stiffness_r", [100.0, 100.0, 100.0]), ("stiffness_r", -1.0), ("damping_t", [1.0, -1.0, 1.0]),
+    ("stiffness_r", [100.0, 100.0]), ("stiffness_r", -1.0), ("damping_t", [1.0, -1.0, 1.0]),
     ("damping_r", np.nan), ("force", [1.0, 2.0]), ("force", "down"), ("torque", [0.0, np.nan, 0.0]),
     ("gripper", None), ("gripper", np.inf),
 ])
