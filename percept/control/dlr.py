@@ -1,0 +1,266 @@
+"""``dlr_pf``: the DLR visual-tactile particle filter with the adaptive tilt-and-align path
+(seed 001, Sec. 4-6, Algorithm 3, Table 1).
+
+What it sees (all from the Observation and TaskKnowledge): the RGB image of one fixed
+world camera (``camera``, the believed calibration in ``obs.calib``), the measured T_BE,
+the wrist wrench, the nominal grasp and the part's CAD; the hole's orientation and its
+height band come from the told receptacle pose ``obs.T_BH_prior`` (the seed assumes a
+known orientation and draws the initial z from a 10 mm band), its position only from the
+camera and from contact.
+
+Each filter step (``filter_hz``, the seed's 5 Hz command rate; every ``control_hz /
+filter_hz``-th control period):
+
+1. blob detection (:mod:`percept.perception.blob`); a detection whose size differs from the
+   first one by more than ``blob_size_tol`` (a shadow merged into the hole, a partly hidden
+   hole) is dropped, as the seed's occlusion rule intends;
+2. until the first detection: wait (``init_timeout_s``, then the episode ends with phase
+   ``blob_lost``); then :meth:`ParticleFilter.initialise_from_detection` with z centred on
+   the told opening height;
+3. :meth:`ParticleFilter.step` with the peg pose (measured T_BE, nominal grasp), the contact
+   wrench on the peg (wrist reading minus the held peg's weight) and the blob, per
+   ``likelihood`` (``visual_tactile``, ``tactile`` or ``visual``);
+4. from filter step ``start_step`` (25, as in the seed) on: Algorithm 3
+   (:class:`~percept.control.path.AdaptivePathExecutor`) on the interpolated tilt-and-align
+   path relative to the estimated hole frame (estimated position, told orientation).
+
+Every control period the set-point moves towards the executor's target at most ``v_max``
+(20 mm/s, Table 1's Cartesian velocity) and ``w_max_deg``, with Table 1's impedance sent in
+each Command: stiffness 5000/5000/3000 N/m (world axes; the task frame D is the peg frame,
+within the 10 degree tilt of the world's) and 300/300/50 Nm/rad about the tool axes, and the
+oscillation overlay 3/3/0 N at 1.5/2 Hz and 0.5/0.5/0 Nm at 1.5/1.4 Hz (tool axes) sampled
+at the middle of each control period. Done once the TCP has moved slower than ``stop_speed`` along the hole axis for ``settle_s`` while a frame
+of the last path segment is commanded (its frames below the floor are never reached: the
+seed's push offset), or on ``timeout_s``.
+
+Trace (one entry per act call; filter values repeat between filter steps): the estimate
+``est_x/y/z_mm`` (world), the weighted sample spread ``spread_x/y/z_mm``, ``path_index``,
+``d_T_mm`` / ``d_R_deg``, ``blob_u/v_px`` (NaN when none), ``filter_ms`` and ``n_eff``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from percept.control.base import Action, TaskKnowledge, register_controller
+from percept.control.motion import step_toward
+from percept.control.path import TILT_AND_ALIGN, AdaptivePathExecutor, interpolate_path
+from percept.geometry.se3 import inv_pose, make_pose
+from percept.sim.observation import Command, Observation
+from percept.strict import ConfigError
+
+TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
+              "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff")
+
+
+@dataclass
+class DlrConfig:
+    """Settings (SI unless the name says mm / deg / px / Hz). Defaults: seed Table 1.
+
+    likelihood: "visual_tactile" | "tactile" | "visual". camera: the fixed world camera.
+    n_samples, sigma_v_px, occlusion_px: filter (320, 10 px, 100 px). filter_hz: filter and
+    path-executor rate (5 Hz). start_step: filter steps before the peg moves (25).
+    path: rows [x, y, z mm, alpha, beta, gamma deg] (percept/control/path.py);
+    points_per_mm / points_per_deg: its interpolation; scale_xyz: scales its translations.
+    d_t_max_mm / d_r_max_deg: Algorithm 3's tolerances (5 mm, 5 deg).
+    stiffness_t (N/m, world), stiffness_r (Nm/rad, tool axes); force_amp / force_freq (N, Hz,
+    world), torque_amp / torque_freq (Nm, Hz, tool axes): the oscillation overlay.
+    v_max (m/s), w_max_deg (deg/s): set-point speed limits. blob_size_tol: relative size
+    change that drops a detection. init_timeout_s: give up without a first detection.
+    settle_s, stop_speed (m/s): end criterion. timeout_s: give up. blob: detector settings
+    (:class:`percept.perception.blob.BlobParams` fields)."""
+
+    likelihood: str = "visual_tactile"
+    camera: str = "dlr"
+    n_samples: int = 320
+    sigma_v_px: float = 10.0
+    occlusion_px: float = 100.0
+    filter_hz: float = 5.0
+    start_step: int = 25
+    path: list = field(default_factory=lambda: [list(r) for r in TILT_AND_ALIGN])
+    points_per_mm: float = 0.5
+    points_per_deg: float = 1.0
+    scale_xyz: float = 1.0
+    d_t_max_mm: float = 5.0
+    d_r_max_deg: float = 5.0
+    stiffness_t: tuple[float, float, float] = (5000.0, 5000.0, 3000.0)
+    stiffness_r: tuple[float, float, float] = (300.0, 300.0, 50.0)
+    force_amp: tuple[float, float, float] = (3.0, 3.0, 0.0)
+    force_freq: tuple[float, float, float] = (1.5, 2.0, 0.0)
+    torque_amp: tuple[float, float, float] = (0.5, 0.5, 0.0)
+    torque_freq: tuple[float, float, float] = (1.5, 1.4, 0.0)
+    v_max: float = 0.02
+    w_max_deg: float = 20.0
+    blob_size_tol: float = 0.3
+    init_timeout_s: float = 2.0
+    settle_s: float = 1.0
+    stop_speed: float = 0.001
+    timeout_s: float = 55.0
+    seed: int = 0
+    blob: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        from percept.perception.particle_filter import LIKELIHOODS
+
+        if self.likelihood not in LIKELIHOODS:
+            raise ConfigError(f"dlr_pf.likelihood must be one of {LIKELIHOODS}, got {self.likelihood!r}")
+        for name in ("filter_hz", "v_max", "w_max_deg", "d_t_max_mm", "d_r_max_deg", "settle_s", "stop_speed",
+                     "timeout_s", "init_timeout_s", "blob_size_tol"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
+        if int(self.start_step) != self.start_step or self.start_step < 1:
+            raise ConfigError(f"dlr_pf.start_step must be a positive integer, got {self.start_step}")
+
+
+def _wave(amp, freq, t: float) -> np.ndarray:
+    return np.asarray(amp, float) * np.sin(2 * np.pi * np.asarray(freq, float) * t)
+
+
+@register_controller("dlr_pf")
+class DlrParticleFilterController:
+    requires_oracle = False
+    Config = DlrConfig
+
+    def __init__(self, knowledge: TaskKnowledge, cfg: DlrConfig):
+        # Heavy imports here: percept.control itself loads neither mujoco nor trimesh.
+        from percept.perception.blob import BlobDetector, BlobParams
+        from percept.strict import from_dict
+
+        self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
+        self.dt = knowledge.dt
+        self.every = max(1, int(round(knowledge.control_hz / cfg.filter_hz)))
+        self.detector = BlobDetector(from_dict(BlobParams, cfg.blob, "controller.dlr_pf.blob"))
+        self.T_OE = np.asarray(self.part.grasp.T_OG, float)  # E in O: T_BE = T_BO @ T_OG
+        self.T_EO = inv_pose(self.T_OE)
+        self.mass = float(self.part.obj.mass)
+        self.com_O = np.asarray(self.part.obj.visuals[0].mesh.center_mass, float)
+        self.frames = interpolate_path(cfg.path, cfg.points_per_mm, cfg.points_per_deg,
+                                       self.part.T_HO_seated, cfg.scale_xyz)
+        self.executor = AdaptivePathExecutor(self.frames, 1e-3 * cfg.d_t_max_mm, np.deg2rad(cfg.d_r_max_deg))
+        # The last segment (row L-1 -> row L) pushes past the floor: its frames beyond the stop
+        # are never reached, so the episode may end anywhere on it once the peg is at rest.
+        self.final_start = len(interpolate_path(cfg.path[:-1], cfg.points_per_mm, cfg.points_per_deg,
+                                                self.part.T_HO_seated, cfg.scale_xyz)) - 1 if len(cfg.path) > 1 else 0
+        self.pf = None
+        self._trace: dict[str, list[float]] = {k: [] for k in TRACE_KEYS}
+
+    # ------------------------------------------------------------------ episode
+    def _filter(self, obs: Observation):
+        from percept.perception.particle_filter import FilterParams, ParticleFilter, PinholeCamera
+
+        c = self.cfg
+        calib = obs.calib.get(c.camera)
+        if calib is None:
+            raise ConfigError(f"dlr_pf needs the world camera {c.camera!r} in the observation "
+                              f"(configs/controller/dlr_pf.yaml); got {sorted(obs.calib)}")
+        params = FilterParams(n_samples=c.n_samples, sigma_v_px=c.sigma_v_px, occlusion_px=c.occlusion_px,
+                              likelihood=c.likelihood)
+        # The filter's own random stream: fixed per config seed and start pose (reproducible).
+        seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
+        return ParticleFilter.for_part(self.part, PinholeCamera.from_calib(calib), params,
+                                       R_BH=obs.T_BH_prior[:3, :3], seed=abs(hash(seed)) % (2 ** 32))
+
+    def reset(self, obs: Observation) -> None:
+        self.pf = self._filter(obs)
+        self.R_BH = np.asarray(obs.T_BH_prior[:3, :3], float).copy()
+        self.z_band = float(obs.T_BH_prior[2, 3])
+        self.up = self.R_BH[:, 2].copy()
+        self.t0 = obs.t
+        self.n_act = 0
+        self.n_filter = 0
+        self.target = obs.T_BE.copy()
+        self.goal = obs.T_BE.copy()
+        self.executor.reset()
+        self.blob_size: float | None = None
+        self.last = {k: float("nan") for k in TRACE_KEYS}
+        self._z_prev: float | None = None
+        self._still_since: float | None = None
+        for v in self._trace.values():
+            v.clear()
+
+    def _detect(self, obs: Observation) -> np.ndarray | None:
+        img = obs.images.get(self.cfg.camera)
+        if img is None or img.rgb is None:
+            return None
+        blobs = self.detector.detect_all(img.rgb)
+        if not blobs:
+            return None
+        u, v, size = blobs[0]
+        if self.blob_size is None:
+            self.blob_size = size
+        elif abs(size - self.blob_size) > self.cfg.blob_size_tol * self.blob_size:
+            return None
+        return np.array([u, v])
+
+    def _filter_step(self, obs: Observation) -> str | None:
+        """One filter / executor step; returns a terminal phase name or None."""
+        from percept.perception.particle_filter import contact_wrench_in_peg
+
+        c = self.cfg
+        uv = self._detect(obs) if (self.pf.x is None or self.pf.params.uses_visual) else None
+        self.last["blob_u_px"], self.last["blob_v_px"] = (float(uv[0]), float(uv[1])) if uv is not None \
+            else (float("nan"), float("nan"))
+        if self.pf.x is None:
+            if uv is None:
+                return "blob_lost" if obs.t - self.t0 > c.init_timeout_s else None
+            self.pf.initialise_from_detection(uv, self.z_band, obs.t)
+            return None
+        T_BO = obs.T_BE @ self.T_EO
+        wrench = contact_wrench_in_peg(obs.wrench, obs.T_BE, self.T_EO, self.mass, self.com_O) \
+            if self.pf.params.uses_tactile else None
+        rep = self.pf.step(obs.t, T_BO, wrench, uv)
+        self.n_filter += 1
+        est, spr = rep.estimate, rep.spread
+        self.last.update(est_x_mm=1e3 * est[0], est_y_mm=1e3 * est[1], est_z_mm=1e3 * est[2],
+                         spread_x_mm=1e3 * spr[0], spread_y_mm=1e3 * spr[1], spread_z_mm=1e3 * spr[2],
+                         filter_ms=rep.ms, n_eff=rep.n_eff)
+        if self.n_filter >= c.start_step:
+            T_BC_hat = make_pose(self.R_BH, est)
+            st = self.executor.step(T_BC_hat, T_BO)
+            self.goal = st.T_BD @ self.T_OE
+            self.last.update(path_index=float(st.index), d_T_mm=1e3 * st.d_T, d_R_deg=float(np.rad2deg(st.d_R)))
+        return None
+
+    def act(self, obs: Observation) -> Action:
+        c = self.cfg
+        phase = "observe"
+        done = False
+        if obs.t - self.t0 > c.timeout_s:
+            phase, done = "timeout", True
+        elif self.n_act % self.every == 0:
+            end = self._filter_step(obs)
+            if end is not None:
+                phase, done = end, True
+        self.n_act += 1
+        if not done and self.n_filter >= c.start_step:
+            final = self.executor.index >= self.final_start
+            phase = "path_final" if final else "path"
+            self.target = step_toward(self.target, self.goal, self.dt, c.v_max, np.deg2rad(c.w_max_deg))
+            # End: the last frame commanded and the TCP at rest along the hole axis.
+            z = float(self.up @ obs.T_BE[:3, 3])
+            speed = np.inf if self._z_prev is None else abs(z - self._z_prev) / self.dt
+            self._z_prev = z
+            if final and speed < c.stop_speed:
+                self._still_since = obs.t if self._still_since is None else self._still_since
+                if obs.t - self._still_since >= c.settle_s:
+                    phase, done = "done", True
+            else:
+                self._still_since = None
+        for k in TRACE_KEYS:
+            self._trace[k].append(self.last[k])
+        t_mid = obs.t + 0.5 * self.dt
+        R = obs.T_BE[:3, :3]
+        cmd = Command(self.target.copy(), 0.0, stiffness_t=c.stiffness_t, stiffness_r=c.stiffness_r,
+                      force=_wave(c.force_amp, c.force_freq, t_mid),
+                      torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid))
+        return Action(cmd, phase, done)
+
+    def trace(self) -> dict[str, list[float]]:
+        return {k: list(v) for k, v in self._trace.items()}
+
+    def estimate(self) -> np.ndarray | None:
+        """(3,) the last estimated hole position in B (m), or None before initialisation."""
+        if self.pf is None or self.pf.x is None:
+            return None
+        return 1e-3 * np.array([self.last["est_x_mm"], self.last["est_y_mm"], self.last["est_z_mm"]])
