@@ -31,7 +31,8 @@ within the 10 degree tilt of the world's) and 300/300/50 Nm/rad about the tool a
 oscillation overlay 3/3/0 N at 1.5/2 Hz and 0.5/0.5/0 Nm at 1.5/1.4 Hz (tool axes) sampled
 at the middle of each control period. Done once the TCP has moved slower than ``stop_speed`` along the hole axis for ``settle_s`` while a frame
 of the last path segment is commanded (its frames below the floor are never reached: the
-seed's push offset), or on ``timeout_s``.
+seed's push offset) and the tip is within ``depth_tol_mm`` of the estimated floor; at rest
+higher up for ``stall_s`` it ends as ``stalled``; or on ``timeout_s``.
 
 Trace (one entry per act call; filter values repeat between filter steps): the estimate
 ``est_x/y/z_mm`` (world), the weighted sample spread ``spread_x/y/z_mm``, ``path_index``,
@@ -59,7 +60,10 @@ class DlrConfig:
     """Settings (SI unless the name says mm / deg / px / Hz). Defaults: seed Table 1.
 
     likelihood: "visual_tactile" | "tactile" | "visual". camera: the fixed world camera.
-    n_samples, sigma_v_px, occlusion_px: filter (320, 10 px, 100 px). filter_hz: filter and
+    n_samples, sigma_v_px, occlusion_px: filter (320, 10 px, 100 px). sigma_velocity_mm_s:
+    per-step noise on x' and y' (Table 1: 0.1 mm/s; 0.25 here, see the README: with 0.1 the
+    estimate lagged the 2 mm/s hole by 5-12 mm when the peg arrived). miss_likelihood: a lost
+    blob's likelihood for samples the camera would see (FilterParams). filter_hz: filter and
     path-executor rate (5 Hz). start_step: filter steps before the peg moves (25).
     path: rows [x, y, z mm, alpha, beta, gamma deg] (percept/control/path.py);
     points_per_mm / points_per_deg: its interpolation; scale_xyz: scales its translations.
@@ -68,7 +72,9 @@ class DlrConfig:
     world), torque_amp / torque_freq (Nm, Hz, tool axes): the oscillation overlay.
     v_max (m/s), w_max_deg (deg/s): set-point speed limits. blob_size_tol: relative size
     change that drops a detection. init_timeout_s: give up without a first detection.
-    settle_s, stop_speed (m/s): end criterion. timeout_s: give up. blob: detector settings
+    settle_s, stop_speed (m/s), depth_tol_mm: end criterion (at rest within depth_tol_mm of the
+    estimated floor); stall_s: at rest on the last segment this long but higher: ends as
+    "stalled". timeout_s: give up. blob: detector settings
     (:class:`percept.perception.blob.BlobParams` fields)."""
 
     likelihood: str = "visual_tactile"
@@ -76,6 +82,8 @@ class DlrConfig:
     n_samples: int = 320
     sigma_v_px: float = 10.0
     occlusion_px: float = 100.0
+    sigma_velocity_mm_s: float = 0.25
+    miss_likelihood: float = 0.2
     filter_hz: float = 5.0
     start_step: int = 25
     path: list = field(default_factory=lambda: [list(r) for r in TILT_AND_ALIGN])
@@ -95,6 +103,8 @@ class DlrConfig:
     blob_size_tol: float = 0.3
     init_timeout_s: float = 2.0
     settle_s: float = 1.0
+    depth_tol_mm: float = 5.0
+    stall_s: float = 5.0
     stop_speed: float = 0.001
     timeout_s: float = 55.0
     seed: int = 0
@@ -154,8 +164,9 @@ class DlrParticleFilterController:
         if calib is None:
             raise ConfigError(f"dlr_pf needs the world camera {c.camera!r} in the observation "
                               f"(configs/controller/dlr_pf.yaml); got {sorted(obs.calib)}")
+        sv = 1e-3 * c.sigma_velocity_mm_s
         params = FilterParams(n_samples=c.n_samples, sigma_v_px=c.sigma_v_px, occlusion_px=c.occlusion_px,
-                              likelihood=c.likelihood)
+                              likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0))
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, PinholeCamera.from_calib(calib), params,
@@ -243,8 +254,14 @@ class DlrParticleFilterController:
             self._z_prev = z
             if final and speed < c.stop_speed:
                 self._still_since = obs.t if self._still_since is None else self._still_since
-                if obs.t - self._still_since >= c.settle_s:
+                still = obs.t - self._still_since
+                # tip height above the estimated floor (the estimate's told orientation)
+                tip_H = self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
+                at_floor = tip_H[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
+                if at_floor and still >= c.settle_s:
                     phase, done = "done", True
+                elif still >= c.stall_s:
+                    phase, done = "stalled", True
             else:
                 self._still_since = None
         for k in TRACE_KEYS:

@@ -60,6 +60,10 @@ class FilterParams:
     sigma_d: penetration softness of eq. 4 (0.5 mm). sigma_force / sigma_torque: wrench
     noise (see module docstring). init_z_band: width of the uniform z band of the
     initialisation (10 mm). likelihood: "visual_tactile" | "tactile" | "visual".
+    miss_likelihood: in (0, 1], the likelihood of "no detection" for a sample the camera would
+    see (in the image, farther than occlusion_px from the projected peg): the detector misses a
+    visible hole with this probability, so a lost blob is evidence against such samples (1 =
+    no information, the seed's rule; occluded samples always get 1).
     stiffness / d_t: of the contact model (25000 N/m, 2 mm), used by :meth:`ParticleFilter.for_part`.
     """
 
@@ -75,6 +79,7 @@ class FilterParams:
     sigma_torque: float = 0.5
     init_z_band: float = 10e-3
     likelihood: str = "visual_tactile"
+    miss_likelihood: float = 1.0
     stiffness: float = 25000.0
     d_t: float = 2e-3
 
@@ -85,6 +90,8 @@ class FilterParams:
             raise ConfigError(f"FilterParams.n_samples must be a positive integer, got {self.n_samples}")
         if int(self.l_max) != self.l_max or self.l_max < 0:
             raise ConfigError(f"FilterParams.l_max must be a non-negative integer, got {self.l_max}")
+        if not 0 < self.miss_likelihood <= 1:
+            raise ConfigError(f"FilterParams.miss_likelihood must be in (0, 1], got {self.miss_likelihood}")
         for name in ("sigma_v_px", "sigma_d", "sigma_force", "sigma_torque", "init_z_band"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"FilterParams.{name} must be > 0, got {getattr(self, name)}")
@@ -308,6 +315,16 @@ class ParticleFilter:
         ll[occluded] = 0.0
         return ll, int(occluded.sum())
 
+    def visible(self, T_BO: np.ndarray) -> np.ndarray:
+        """(N,) bool: samples the camera would see (projection inside the image and at least
+        ``occlusion_px`` from the projected peg tip)."""
+        proj = self.camera.project(self.positions)
+        peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
+        K = self.camera.K
+        inside = np.isfinite(proj).all(axis=1) & (proj[:, 0] >= 0) & (proj[:, 0] < K.width) \
+            & (proj[:, 1] >= 0) & (proj[:, 1] < K.height)
+        return inside & ~(np.linalg.norm(proj - peg[None], axis=1) < self.params.occlusion_px)
+
     def step(self, t: float, T_BO: np.ndarray, wrench_O: np.ndarray | None = None,
              uv: np.ndarray | None = None) -> StepReport:
         """One propagate-weight-resample cycle at time ``t`` (s) for the measured peg pose
@@ -331,6 +348,8 @@ class ParticleFilter:
         blob_lost = p.uses_visual and uv is None
         if blob_lost:
             self.lost_blobs += 1
+            if p.miss_likelihood < 1 and self.camera is not None:
+                log_w += np.where(self.visible(T_BO), np.log(p.miss_likelihood), 0.0)
         if visual_used:
             ll, n_occ = self.visual_log_likelihood(uv, T_BO)
             log_w += ll
