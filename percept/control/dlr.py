@@ -156,24 +156,32 @@ class DlrParticleFilterController:
         self._trace: dict[str, list[float]] = {k: [] for k in TRACE_KEYS}
 
     # ------------------------------------------------------------------ episode
+    def _camera(self, obs: Observation):
+        from percept.perception.particle_filter import PinholeCamera
+
+        calib = obs.calib.get(self.cfg.camera)
+        if calib is None:
+            raise ConfigError(f"dlr_pf needs the world camera {self.cfg.camera!r} in the observation "
+                              f"(configs/controller/dlr_pf.yaml); got {sorted(obs.calib)}")
+        return PinholeCamera.from_calib(calib)
+
     def _filter(self, obs: Observation):
-        from percept.perception.particle_filter import FilterParams, ParticleFilter, PinholeCamera
+        """The filter, built at the first detection (the contact model's voxel map takes
+        seconds to build the first time in a process; an episode without a blob skips it)."""
+        from percept.perception.particle_filter import FilterParams, ParticleFilter
 
         c = self.cfg
-        calib = obs.calib.get(c.camera)
-        if calib is None:
-            raise ConfigError(f"dlr_pf needs the world camera {c.camera!r} in the observation "
-                              f"(configs/controller/dlr_pf.yaml); got {sorted(obs.calib)}")
         sv = 1e-3 * c.sigma_velocity_mm_s
         params = FilterParams(n_samples=c.n_samples, sigma_v_px=c.sigma_v_px, occlusion_px=c.occlusion_px,
                               likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0))
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
-        return ParticleFilter.for_part(self.part, PinholeCamera.from_calib(calib), params,
-                                       R_BH=obs.T_BH_prior[:3, :3], seed=abs(hash(seed)) % (2 ** 32))
+        return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
 
     def reset(self, obs: Observation) -> None:
-        self.pf = self._filter(obs)
+        self.cam = self._camera(obs)
+        self.pf = None
+        self.seed_obs = obs
         self.R_BH = np.asarray(obs.T_BH_prior[:3, :3], float).copy()
         self.z_band = float(obs.T_BH_prior[2, 3])
         self.up = self.R_BH[:, 2].copy()
@@ -209,12 +217,13 @@ class DlrParticleFilterController:
         from percept.perception.particle_filter import contact_wrench_in_peg
 
         c = self.cfg
-        uv = self._detect(obs) if (self.pf.x is None or self.pf.params.uses_visual) else None
+        uv = self._detect(obs) if (self.pf is None or self.pf.params.uses_visual) else None
         self.last["blob_u_px"], self.last["blob_v_px"] = (float(uv[0]), float(uv[1])) if uv is not None \
             else (float("nan"), float("nan"))
-        if self.pf.x is None:
+        if self.pf is None:
             if uv is None:
                 return "blob_lost" if obs.t - self.t0 > c.init_timeout_s else None
+            self.pf = self._filter(self.seed_obs)
             self.pf.initialise_from_detection(uv, self.z_band, obs.t)
             return None
         T_BO = obs.T_BE @ self.T_EO

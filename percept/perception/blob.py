@@ -44,7 +44,8 @@ class BlobParams:
     hue_lo / hue_hi / min_saturation: the receptacle's colour (the DLR blocks are blue,
       hue 108, saturation 105 in the renders). dark_value: value below which a receptacle
       pixel is "dark" (top face ~190, far wall ~85, front face ~80).
-    min_area / max_area: blob area bounds, px^2. min_convexity: area / convex hull area.
+    min_area / max_area: blob area bounds, px^2. min_convexity: area / convex hull area (0.6:
+      the far wall of the square hole, framed by its side walls, is a U of convexity 0.7-0.8).
     Only for "simple": dark, min_circularity, min_inertia, threshold_step, min_threshold,
     max_threshold (cv2.SimpleBlobDetector_Params)."""
 
@@ -55,7 +56,7 @@ class BlobParams:
     dark_value: float = 140.0
     min_area: float = 50.0
     max_area: float = 1e6
-    min_convexity: float = 0.8
+    min_convexity: float = 0.6
     dark: bool = True
     min_circularity: float = 0.5
     min_inertia: float = 0.3

@@ -1,0 +1,58 @@
+"""The dlr_pf controller at its boundary: config errors, a lost blob ends the episode with a
+reason (not a crash), and the trace has one entry per act call."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from percept.control import TaskKnowledge, controller_names, make_controller
+from percept.geometry.camera import Intrinsics
+from percept.geometry.se3 import make_pose
+from percept.sim.observation import CameraCalib, CameraImage, Observation
+from percept.sim.parts import make_part
+from percept.strict import ConfigError
+
+
+@pytest.fixture(scope="module")
+def knowledge():
+    return TaskKnowledge(make_part("round_peg_round_hole"), 20.0)
+
+
+def _obs(t: float, rgb: np.ndarray) -> Observation:
+    T_BC = make_pose(np.diag([1.0, -1.0, -1.0]), [0.0, 0.0, 1.0])
+    return Observation(t=t, T_BE=make_pose(t=[-0.12, 0.0, 0.26]), wrench=np.zeros(6), gripper_width=0.079,
+                       images={"dlr": CameraImage(rgb, None)},
+                       calib={"dlr": CameraCalib(Intrinsics.from_fovy(30, 160, 120), "world", T_BC=T_BC)},
+                       T_BH_prior=make_pose(t=[0.0, 0.0, 0.07]))
+
+
+def test_registered_and_config_errors_name_the_key(knowledge):
+    assert "dlr_pf" in controller_names()
+    with pytest.raises(ConfigError, match="likelihood"):
+        make_controller("dlr_pf", knowledge, {"likelihood": "haptic"})
+    with pytest.raises(ConfigError, match="likelyhood"):
+        make_controller("dlr_pf", knowledge, {"likelyhood": "visual"})
+    with pytest.raises(ConfigError, match="blob"):
+        make_controller("dlr_pf", knowledge, {"blob": {"hue": 3}})
+
+
+def test_lost_blob_is_a_failed_episode_with_a_reason(knowledge):
+    ctrl = make_controller("dlr_pf", knowledge, {"likelihood": "visual_tactile", "init_timeout_s": 1.0})
+    blank = np.full((120, 160, 3), 140, np.uint8)  # no receptacle in view
+    ctrl.reset(_obs(0.0, blank))
+    n, action = 0, None
+    for k in range(100):
+        action = ctrl.act(_obs(0.05 * k, blank))
+        n += 1
+        assert not action.command.T_BE[:3, 3] @ [0, 0, 1] < 0.2  # it does not move before a detection
+        if action.done:
+            break
+    assert action.done and action.phase == "blob_lost" and 1.0 < 0.05 * (n - 1) <= 1.3
+    tr = ctrl.trace()
+    assert all(len(v) == n for v in tr.values()) and np.isnan(tr["est_x_mm"]).all()
+
+
+def test_missing_camera_is_a_clear_error(knowledge):
+    ctrl = make_controller("dlr_pf", knowledge, {"camera": "top"})
+    with pytest.raises(ConfigError, match="top"):
+        ctrl.reset(_obs(0.0, np.zeros((120, 160, 3), np.uint8)))
