@@ -64,6 +64,9 @@ class FilterParams:
     see (in the image, farther than occlusion_px from the projected peg): the detector misses a
     visible hole with this probability, so a lost blob is evidence against such samples (1 =
     no information, the seed's rule; occluded samples always get 1).
+    clip_z_band: keep every sample's z inside the initial band (z_centre +- init_z_band / 2):
+    the hole moves in the table plane, and without it the bridge test's 3 mm z steps let the
+    z estimate drift (15 mm seen with a round peg jammed in the square hole).
     stiffness / d_t: of the contact model (25000 N/m, 2 mm), used by :meth:`ParticleFilter.for_part`.
     """
 
@@ -80,6 +83,7 @@ class FilterParams:
     init_z_band: float = 10e-3
     likelihood: str = "visual_tactile"
     miss_likelihood: float = 1.0
+    clip_z_band: bool = False
     stiffness: float = 25000.0
     d_t: float = 2e-3
 
@@ -223,6 +227,7 @@ class ParticleFilter:
         self.weights: np.ndarray | None = None
         self.t: float | None = None
         self.lost_blobs = 0
+        self.z_band: tuple[float, float] | None = None
 
     @classmethod
     def for_part(cls, part, camera: PinholeCamera | None, params: FilterParams | None = None,
@@ -254,6 +259,7 @@ class ParticleFilter:
         s = (z - o[2]) / d[:, 2]
         P = o[None] + s[:, None] * d
         self.initialise(P, t)
+        self.z_band = (z_centre - p.init_z_band / 2, z_centre + p.init_z_band / 2)
 
     def initialise(self, positions: np.ndarray, t: float = 0.0) -> None:
         """Start from given sample positions (N, 3) m, zero velocity, equal weights."""
@@ -289,6 +295,8 @@ class ParticleFilter:
             n_bridge += int(ok.sum())
             active = np.setdiff1d(active, cand[ok], assume_unique=True)
         self.x[:, 0::2] = out
+        if p.clip_z_band and self.z_band is not None:
+            self.x[:, 4] = np.clip(self.x[:, 4], *self.z_band)
         return n_bridge
 
     def tactile_log_likelihood(self, T_BO: np.ndarray, wrench_O: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
