@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from percept.geometry.camera import Intrinsics
-from percept.perception.blob import BlobDetector
+from percept.perception.blob import BlobDetector, BlobParams
 from percept.perception.contact_model import INVALID, ContactModel
 from percept.perception.particle_filter import (
     FilterParams,
@@ -198,9 +198,9 @@ def test_blob_detector_finds_a_dark_disc_and_reports_none_without_one():
 
     img = np.full((480, 640, 3), 200, np.uint8)
     cv2.circle(img, (400, 150), 40, (20, 20, 20), -1)
-    uv = BlobDetector().detect(img)
+    uv = BlobDetector(BlobParams(method="simple")).detect(img)  # the grey-image method
     assert uv is not None and np.allclose(uv, (400.5, 150.5), atol=1.0)
-    assert BlobDetector().detect(np.full((480, 640, 3), 200, np.uint8)) is None
+    assert BlobDetector(BlobParams(method="simple")).detect(np.full((480, 640, 3), 200, np.uint8)) is None
 
 
 def test_sim_wrist_reading_and_virtual_wrench_agree_on_a_top_contact():
