@@ -242,3 +242,34 @@ def test_sim_wrist_reading_and_virtual_wrench_agree_on_a_top_contact():
         assert virt[2] > 0 and virt[:3] @ w[:3] / np.linalg.norm(virt[:3]) / np.linalg.norm(w[:3]) > 0.99
     finally:
         env.close()
+
+
+def test_lost_blob_with_a_miss_likelihood_penalises_only_visible_samples(pf_part, pf_camera):
+    """miss_likelihood < 1: no detection is evidence against samples the camera would see
+    (farther than occlusion_px from the projected peg), none against occluded ones; the
+    seed's rule (1) leaves the weights alone."""
+    near = HOLE0 + [0.0, 0.0, 0.0]
+    far = HOLE0 + [0.25, 0.0, 0.0]  # 250 mm away: about 300 px from the peg in this camera
+    peg = _peg(HOLE0 + [0.0, 0.0, 0.3])
+    P = np.array([near] * 10 + [far] * 10)
+    for miss, expect_far in ((0.2, 0.2), (1.0, 1.0)):
+        pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(n_samples=20, likelihood="visual",
+                                                                      miss_likelihood=miss, sigma_pp=(0.0, 0.0, 0.0),
+                                                                      l_max=0), seed=0)
+        pf.initialise(P)
+        assert pf.visible(peg).tolist() == [False] * 10 + [True] * 10
+        r = pf.step(0.2, peg, None, uv=None)
+        w_near, w_far = pf.weights[:10].sum(), pf.weights[10:].sum()
+        assert r.blob_lost and w_far / w_near == pytest.approx(expect_far)
+    with pytest.raises(ConfigError, match="miss_likelihood"):
+        FilterParams(miss_likelihood=0.0)
+
+
+def test_clip_z_band_keeps_samples_in_the_initial_band(pf_part, pf_camera):
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(n_samples=200, clip_z_band=True,
+                                                                  likelihood="visual"), seed=3)
+    pf.initialise_from_detection(pf_camera.project(HOLE0[None])[0], 0.0)
+    pf.x[:, 5] = 0.05  # a wild z velocity: 10 mm per 0.2 s step
+    for k in range(5):
+        pf.step(0.2 * (k + 1), _peg(HOLE0 + [0.2, 0.0, 0.15]), None, uv=pf_camera.project(HOLE0[None])[0])
+        assert np.all(np.abs(pf.positions[:, 2]) <= 5e-3 + 1e-12)
