@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import percept  # noqa: E402,F401  (first: sets MUJOCO_GL before mujoco loads)
 import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
