@@ -71,9 +71,6 @@ class DlrConfig:
     d_t_max_mm / d_r_max_deg: Algorithm 3's tolerances (5 mm, 5 deg).
     stiffness_t (N/m, world), stiffness_r (Nm/rad, tool axes); force_amp / force_freq (N, Hz,
     world), torque_amp / torque_freq (Nm, Hz, tool axes): the oscillation overlay.
-    compliance_at_tip: emulate Table 1's task frame D (stiffness centred at the peg tip O, not
-    at the TCP 80 mm above it) by adding, each control period, the force and torque at E that
-    a spring at D with the same gains would give (from the measured pose).
     v_max (m/s), w_max_deg (deg/s): set-point speed limits. blob_size_tol: relative size
     change that drops a detection. init_timeout_s: give up without a first detection.
     settle_s, stop_speed (m/s), depth_tol_mm: end criterion (at rest within depth_tol_mm of the
@@ -103,7 +100,6 @@ class DlrConfig:
     force_freq: tuple[float, float, float] = (1.5, 2.0, 0.0)
     torque_amp: tuple[float, float, float] = (0.5, 0.5, 0.0)
     torque_freq: tuple[float, float, float] = (1.5, 1.4, 0.0)
-    compliance_at_tip: bool = False
     v_max: float = 0.02
     w_max_deg: float = 20.0
     blob_size_tol: float = 0.3
@@ -283,25 +279,10 @@ class DlrParticleFilterController:
             self._trace[k].append(self.last[k])
         t_mid = obs.t + 0.5 * self.dt
         R = obs.T_BE[:3, :3]
-        force = _wave(c.force_amp, c.force_freq, t_mid)
-        torque = R @ _wave(c.torque_amp, c.torque_freq, t_mid)
-        if c.compliance_at_tip:
-            f_add, t_add = self._tip_compliance(obs.T_BE, self.target)
-            force, torque = force + f_add, torque + t_add
         cmd = Command(self.target.copy(), 0.0, stiffness_t=c.stiffness_t, stiffness_r=c.stiffness_r,
-                      force=force, torque=torque)
+                      force=_wave(c.force_amp, c.force_freq, t_mid),
+                      torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid))
         return Action(cmd, phase, done)
-
-    def _tip_compliance(self, T_BE: np.ndarray, T_BE_d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(force (3,) N, torque (3,) Nm, world, at E) that turn the robot's spring at E into
-        the same spring at D = O: F_D = K_t (p_D,d - p_D) acting at D is F_E plus
-        K_t (R_d - R) r and the moment (R r) x F_D, with r the tip in E."""
-        K = np.asarray(self.cfg.stiffness_t, float)
-        r = self.T_EO[:3, 3]
-        R, R_d = T_BE[:3, :3], T_BE_d[:3, :3]
-        F_E = K * (T_BE_d[:3, 3] - T_BE[:3, 3])
-        f_add = K * ((R_d - R) @ r)
-        return f_add, np.cross(R @ r, F_E + f_add)
 
     def trace(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self._trace.items()}
