@@ -60,8 +60,7 @@ class DlrConfig:
     """Settings (SI unless the name says mm / deg / px / Hz). Defaults: seed Table 1.
 
     likelihood: "visual_tactile" | "tactile" | "visual". camera: the fixed world camera.
-    n_samples, sigma_v_px, occlusion_px: filter (320, 10 px, 100 px). sigma_force /
-    sigma_torque: tactile wrench noise (N, Nm; FilterParams). sigma_velocity_mm_s:
+    n_samples, sigma_v_px, occlusion_px: filter (320, 10 px, 100 px). sigma_velocity_mm_s:
     per-step noise on x' and y' (Table 1: 0.1 mm/s; 0.25 here, see the README: with 0.1 the
     estimate lagged the 2 mm/s hole by 5-12 mm when the peg arrived). miss_likelihood: a lost
     blob's likelihood for samples the camera would see (FilterParams). clip_z_band: keep the
@@ -84,8 +83,6 @@ class DlrConfig:
     n_samples: int = 320
     sigma_v_px: float = 10.0
     occlusion_px: float = 100.0
-    sigma_force: float = 5.0
-    sigma_torque: float = 0.5
     sigma_velocity_mm_s: float = 0.25
     miss_likelihood: float = 0.2
     clip_z_band: bool = True
@@ -178,7 +175,7 @@ class DlrParticleFilterController:
         c = self.cfg
         sv = 1e-3 * c.sigma_velocity_mm_s
         params = FilterParams(n_samples=c.n_samples, sigma_v_px=c.sigma_v_px, occlusion_px=c.occlusion_px,
-                              sigma_force=c.sigma_force, sigma_torque=c.sigma_torque, likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band, sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0))
+                              likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band, sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0))
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
