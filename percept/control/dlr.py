@@ -75,7 +75,9 @@ class DlrConfig:
     change that drops a detection. init_timeout_s: give up without a first detection.
     settle_s, stop_speed (m/s), depth_tol_mm: end criterion (at rest within depth_tol_mm of the
     estimated floor); stall_s: at rest on the last segment this long but higher: ends as
-    "stalled". timeout_s: give up. blob: detector settings
+    "stalled". release_lateral: while settling on the floor, the set-point's position across the
+    hole axis follows the measured TCP (no lateral spring force, so no moment that keeps the peg
+    standing tilted on its edge; the rotational spring uprights it). timeout_s: give up. blob: detector settings
     (:class:`percept.perception.blob.BlobParams` fields)."""
 
     likelihood: str = "visual_tactile"
@@ -104,7 +106,8 @@ class DlrConfig:
     w_max_deg: float = 20.0
     blob_size_tol: float = 0.3
     init_timeout_s: float = 2.0
-    settle_s: float = 1.0
+    settle_s: float = 2.0
+    release_lateral: bool = True
     depth_tol_mm: float = 5.0
     stall_s: float = 5.0
     stop_speed: float = 0.001
@@ -269,6 +272,11 @@ class DlrParticleFilterController:
                 # tip height above the estimated floor (the estimate's told orientation)
                 tip_H = self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
                 at_floor = tip_H[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
+                if at_floor and c.release_lateral:
+                    # zero the lateral spring force: set-point across the axis = measured TCP
+                    d = obs.T_BE[:3, 3] - self.target[:3, 3]
+                    self.target = self.target.copy()
+                    self.target[:3, 3] += d - (self.up @ d) * self.up
                 if at_floor and still >= c.settle_s:
                     phase, done = "done", True
                 elif still >= c.stall_s:
