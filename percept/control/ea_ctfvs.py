@@ -62,7 +62,9 @@ class EaCtfvsConfig(ScriptConfig):
     threads of the networks (None: torch's default). polarity_check: after the coarse move,
     compare the live box with the bottleneck image's, as it is and turned by 180 deg
     (:func:`~percept.control.ea_ctfvs_coarse.polarity_check`), and turn the coarse pose half a
-    turn about the face normal when the turned one matches better (once)."""
+    turn about the face normal when the turned one matches better (once). Off by default: on
+    rendered bottleneck views it has not told a half-turned D-sub yet (dsub_a1 at 179 deg:
+    NCC 0.39 as it is, -0.09 turned), so it is offered, not relied on."""
 
     checkpoint_params = ("bottleneck", "detector", "siamese")
 
@@ -82,7 +84,7 @@ class EaCtfvsConfig(ScriptConfig):
     v_servo: float = 0.1
     w_servo: float = 0.5
     threads: int | None = 1
-    polarity_check: bool = True
+    polarity_check: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
