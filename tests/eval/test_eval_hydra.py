@@ -22,12 +22,13 @@ def test_default_composes_to_the_default_suite_with_the_dataclass_defaults():
     assert (cfg.jobs, cfg.seed, cfg.videos, cfg.fresh, cfg.progress) == (None, 0, 2, False, True)
     assert cfg.videos == EvalConfig().videos
     suite = resolve_suite(cfg, Catalog())
-    assert suite.name == "default" and {c.controller.name for c in suite.cells} == {"oracle", "direct", "insert_one"}
+    assert suite.name == "default" and {c.controller.name for c in suite.cells} == {"oracle", "direct", "insert_one", "hybrid_vs",
+                                                                                 "dlr_pf"}
 
 
 def test_suite_cells_are_overridable_from_the_command_line():
     suite = resolve_suite(_compose("suite=default", "episodes=3", "suite.cells.0.perturb=[none]"), Catalog())
-    first = [c for c in suite.cells if c.controller.name != "insert_one"]  # cells.1 is the Insert-One cell
+    first = [c for c in suite.cells if c.controller.name in ("oracle", "direct")]  # cells.1.. are one per method
     assert {c.perturb.name for c in first} == {"none"} and len(first) == 6
     assert all(c.episodes == 3 for c in first)
     suite = resolve_suite(_compose("suite=smoke", "suite.cells.0.controller=direct", "suite.episodes=2"), Catalog())
