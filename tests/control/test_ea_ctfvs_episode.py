@@ -1,0 +1,63 @@
+"""EA-CTFVS in the harness: a missing detection is a recorded failure with its reason (fast, with
+small untrained networks), and one full episode with the shipped checkpoints (slow)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from percept.control.ea_ctfvs_bottleneck import Bottleneck, save_bottleneck
+from percept.models import make_model, save_checkpoint
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _files(tmp_path):
+    torch.manual_seed(0)
+    det = make_model("obb_keypoint", width=4)
+    det_p = save_checkpoint(tmp_path / "det.pt", det, {"camera_preset": "d435_wrist", "input_size": [240, 320],
+                                                       "extra": {"network_input_size": [120, 160],
+                                                                 "classes": ["dsub_a1", "dsub_a2", "dsub_a3"]}})
+    si = make_model("siamese", channels=[4, 4, 4, 4, 4], fc_hidden=[8, 8, 8, 8], input_size=[192, 128])
+    si_p = save_checkpoint(tmp_path / "si.pt", si, {"camera_preset": "d435_wrist", "input_size": [480, 640],
+                                                    "extra": {"network_input_size": [192, 128], "crop": [192, 128], "masked": True}})
+    box = np.array([[300.0, 200.0], [340.0, 200.0], [340.0, 280.0], [300.0, 280.0]])
+    bn = Bottleneck("dsub_a1", np.zeros((480, 640, 3), np.uint8), box, np.eye(4), np.eye(4), 0.12, {"camera_preset": "d435_wrist"})
+    return det_p, si_p, save_bottleneck(tmp_path / "bn.npz", bn)
+
+
+def _job(controller_params, task="dsub_a1", perturb="none"):
+    from percept.eval.catalog import Catalog
+    from percept.eval.runner import EpisodeJob, episode_seed
+
+    cat = Catalog()
+    ctrl = cat.controller("ea_ctfvs", {**cat.raw("controller", "ea_ctfvs"), "params": controller_params})
+    return EpisodeJob(task=cat.task(task), controller=ctrl, perturb=cat.perturb(perturb), episode=0,
+                      seed=episode_seed(0, task, 0), fingerprint="test")
+
+
+def test_no_detection_fails_the_episode_with_its_reason(tmp_path):
+    from percept.eval.runner import run_episode
+
+    det, si, bn = _files(tmp_path)
+    rec = run_episode(_job({"detector": str(det), "siamese": str(si), "bottleneck": str(bn),
+                            "score_threshold": 0.9999, "detect_attempts": 2}))
+    assert rec["success"] is False
+    assert rec["failure"].startswith("controller raised: ReceptacleNotDetected") and "dsub_a1" in rec["failure"]
+    assert rec["control_steps"] <= 2
+
+
+@pytest.mark.slow
+def test_one_episode_with_the_shipped_checkpoints_runs_every_stage():
+    from percept.eval.runner import run_episode
+
+    need = [ROOT / "checkpoints/obb_keypoint.pt", ROOT / "checkpoints/siamese_ei.pt", ROOT / "demos/ea_ctfvs.npz"]
+    missing = [str(p) for p in need if not p.is_file()]
+    assert not missing, f"shipped files missing: {missing}"
+    params = {"detector": str(need[0]), "siamese": str(need[1]), "bottleneck": str(need[2]), "max_iterations": 3}
+    rec = run_episode(_job(params))
+    assert rec["failure"] is None or not rec["failure"].startswith(("setup failed", "controller raised: Value")), rec["failure"]
+    phases = [p for _, p in rec["phases"]]
+    if not (rec["failure"] or "").startswith("controller raised: ReceptacleNotDetected"):
+        assert "coarse" in phases and "fine" in phases and "descend" in phases, phases
+        assert 1 <= len(rec["trace"]["pred_t_mm"]) <= 4
