@@ -4,7 +4,8 @@ description: >-
   T_BC calibration noise (a well-calibrated cell, 1 mm / 0.1 deg, and Insert-One's 8 mm / 8 deg);
   one short cell per vision method: Insert-One (AMP connector, well-calibrated cell) and Yan's
   hybrid visual servoing (ring connector, random poses of A and B), 3 episodes each, and the DLR
-  visual-tactile particle filter (round peg, moving hole, as in dlr_moving_hole), 2 episodes.
+  visual-tactile particle filter (round peg, moving hole, as in dlr_moving_hole) and EA-CTFVS
+  (D-sub A1, 15 cm start, distractors), 2 episodes each.
 episodes: 10
 tasks:
   dlr_round_moving_start:
@@ -24,3 +25,4 @@ cells:
   - {task: amp15, controller: insert_one, perturb: calib_noise_small, episodes: 3}
   - {task: ring_hvs, controller: hybrid_vs, perturb: hvs_start, episodes: 3}
   - {task: dlr_round_moving_start, controller: dlr_pf, perturb: moving_hole, episodes: 2}
+  - {task: dsub_a1, controller: ea_ctfvs, perturb: alignment_15cm+distractors, episodes: 2}

@@ -38,10 +38,27 @@ def read_val_curve(run: Path, metric: str) -> tuple[list[float], list[float], st
     csvs = sorted(run.glob("logs/version_*/metrics.csv"))
     if not csvs:
         raise FileNotFoundError(f"{run}: no logs/version_*/metrics.csv")
-    rows = [r for f in csvs for r in csv.DictReader(open(f)) if r.get(metric)]
-    values = [float(r[metric]) for r in rows]
-    if rows and all(r.get("time/wall_s") for r in rows):
-        return [float(r["time/wall_s"]) for r in rows], values, "measured (time/wall_s)"
+    csvs.sort(key=lambda f: int(f.parent.name.split("_")[-1]) if f.parent.name.split("_")[-1].isdigit() else 0)
+    # a resumed run logs into a new version whose time/wall_s restarts at 0: offset it by the
+    # time the earlier sittings took; an epoch validated again after resuming keeps its last row
+    by_epoch: dict = {}
+    offset, measured = 0.0, True
+    for f in csvs:
+        last = 0.0
+        for r in csv.DictReader(open(f)):
+            if not r.get(metric):
+                continue
+            wall = r.get("time/wall_s")
+            measured = measured and bool(wall)
+            t = offset + float(wall) if wall else float("nan")
+            last = max(last, float(wall)) if wall else last
+            by_epoch[r.get("epoch", len(by_epoch))] = (t, float(r[metric]))
+        offset += last
+    rows = sorted(by_epoch.items(), key=lambda kv: int(kv[0]) if str(kv[0]).isdigit() else 0)
+    values = [v for _, (_, v) in rows]
+    if rows and measured:
+        note = "measured (time/wall_s" + (f", {len(csvs)} sittings added up)" if len(csvs) > 1 else ")")
+        return [t for _, (t, _) in rows], values, note
     t0 = (run / "config.yaml").stat().st_mtime
     t1 = max(p.stat().st_mtime for p in run.glob("checkpoints/*.ckpt"))
     n = max(1, len(values))

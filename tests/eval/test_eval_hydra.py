@@ -23,7 +23,7 @@ def test_default_composes_to_the_default_suite_with_the_dataclass_defaults():
     assert cfg.videos == EvalConfig().videos
     suite = resolve_suite(cfg, Catalog())
     assert suite.name == "default" and {c.controller.name for c in suite.cells} == {"oracle", "direct", "insert_one", "hybrid_vs",
-                                                                                 "dlr_pf"}
+                                                                                 "dlr_pf", "ea_ctfvs"}
 
 
 def test_suite_cells_are_overridable_from_the_command_line():
