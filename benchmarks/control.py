@@ -43,7 +43,11 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
         for h in hooks:
             h.before_reset(env, np.random.default_rng([seed, 1]))
         obs = env.reset(seed)
-        ctrl = make_controller(spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance), spec.params)
+        try:
+            ctrl = make_controller(spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance), spec.params)
+        except Exception as exc:  # noqa: BLE001 - e.g. no bottleneck of this part: counted, not fatal
+            return {"ms": {}, "bottleneck_err": None, "iterations": None, "converged": False, "success": False,
+                    "failure": f"setup: {type(exc).__name__}: {exc}"}
         ctrl.reset(obs)
         ms: dict[str, list[float]] = {}
         bn_err, failure, seen = None, None, set()
