@@ -39,13 +39,22 @@ from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKn
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
 from percept.control.motion import step_toward
-from percept.geometry.se3 import make_pose, pose_error
+from percept.geometry.se3 import interpolate_pose, make_pose, pose_error
 from percept.geometry.so3 import rot_z
 from percept.sim.observation import Command, Observation
 
 
 class ReceptacleNotDetected(RuntimeError):
     """No detection of the task's receptacle class (the coarse or fine stage cannot go on)."""
+
+
+def detector_class(detector, part: str) -> int:
+    """The class id of ``part`` in a detector checkpoint (``meta.extra["classes"]``, the
+    training dataset's parts in class order); a part it was not trained on is a ValueError."""
+    classes = list(detector.meta.extra.get("classes") or [])
+    if part not in classes:
+        raise ValueError(f"{detector.path}: trained on classes {classes}, not on part {part!r}")
+    return classes.index(part)
 
 
 @dataclass
@@ -106,10 +115,7 @@ class EaCtfvsController:
         self.bn: Bottleneck = load_bottleneck(cfg.bottleneck, self.part.name)
         self.detector = BoxKeypointDetector(cfg.detector, self.bn.camera_preset, threads=cfg.threads)
         self.siamese = PoseOffsetEstimator(cfg.siamese, self.bn.camera_preset, threads=cfg.threads)
-        classes = self.detector.meta.extra.get("classes") or ["dsub_a1", "dsub_a2", "dsub_a3"]
-        if self.part.name not in classes:
-            raise ValueError(f"{cfg.detector}: trained on classes {classes}, not on part {self.part.name!r}")
-        self.class_id = classes.index(self.part.name)
+        self.class_id = detector_class(self.detector, self.part.name)
         self.reference = self.siamese.reference(self.bn.rgb, self.bn.corners)
         self._trace: dict[str, list[float]] = {}
 
@@ -219,11 +225,7 @@ class EaCtfvsController:
         if (t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg) or self.iteration >= c.max_iterations:
             self.converged = t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg
             return self._start_insert(obs)
-        D = off.T_delta
-        if c.gain < 1:
-            from percept.geometry.se3 import interpolate_pose
-
-            D = interpolate_pose(np.eye(4), D, c.gain)
+        D = off.T_delta if c.gain == 1 else interpolate_pose(np.eye(4), off.T_delta, c.gain)
         self.goal = obs.T_BE @ D
         self.iteration += 1
         self._reached_at = None

@@ -100,19 +100,7 @@ def keypoint_frame(corners: np.ndarray, depth: np.ndarray, K: Intrinsics, shrink
         raise CoarseFailure(f"{len(u)} depth returns inside the box (need {min_points})")
     z = depth[v, u].astype(float)
     P = _rays(np.stack([u + 0.5, v + 0.5], 1), K) * z[:, None]
-    n, d, inl = ransac_plane(P, threshold_m, rng=rng)
-    # RANSAC's inliers are those of a 3-point hypothesis: with a threshold of ~2 sigma they
-    # are a biased sample (1.7 deg of tilt at 1 mm depth noise); refitting on the points near
-    # the refit plane removes the bias (0.1 deg)
-    for _ in range(3):
-        inl = np.abs(P @ n + d) <= threshold_m
-        if inl.sum() < 3:
-            break
-        Q = P[inl]
-        m = Q.mean(0)
-        n_new = np.linalg.svd(Q - m, full_matrices=False)[2][-1]
-        n_new = n_new if n_new @ n > 0 else -n_new
-        n, d = n_new, -float(n_new @ m)
+    n, d, inl = ransac_plane(P, threshold_m, rng=rng, refits=3)  # refits: unbiased tilt (see ransac_plane)
     if inl.sum() < min_points:
         raise CoarseFailure(f"{int(inl.sum())} depth points on the face plane (need {min_points})")
     # the corners' rays meet the plane (a corner projects exactly; an image midpoint is not

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from percept.control.base import Action, ScriptedInsertion, TaskKnowledge, register_controller
-from percept.control.ea_ctfvs import EaCtfvsConfig, EaCtfvsController, ReceptacleNotDetected
+from percept.control.ea_ctfvs import EaCtfvsConfig, EaCtfvsController, ReceptacleNotDetected, detector_class
 from percept.control.ea_ctfvs_bottleneck import load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, keypoint_frame
 from percept.control.icp import icp, scene_points, template_points
@@ -59,8 +59,7 @@ class IcpController(EaCtfvsController):
             if self.bn.T_KH is None:
                 raise ValueError(f"{cfg.bottleneck}: entry {self.part.name!r} has no T_KH (capture it again)")
             self.detector = BoxKeypointDetector(cfg.detector, self.bn.camera_preset, threads=cfg.threads)
-            classes = self.detector.meta.extra.get("classes") or ["dsub_a1", "dsub_a2", "dsub_a3"]
-            self.class_id = classes.index(self.part.name)
+            self.class_id = detector_class(self.detector, self.part.name)
         meshes = [v.mesh for v in self.part.receptacle.visuals]
         self.template = template_points(meshes, cfg.template_n)
         lift = make_pose(t=[0.0, 0.0, self.bn.height])

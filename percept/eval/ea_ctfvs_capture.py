@@ -37,6 +37,7 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
             settle_s: float = 1.0, detector: str | None = None):
     """Drive to the true bottleneck of ``task`` and build its :class:`Bottleneck` entry."""
     from percept.control.base import controller_class
+    from percept.control.ea_ctfvs import detector_class
     from percept.control.ea_ctfvs_bottleneck import Bottleneck
     from percept.control.ea_ctfvs_coarse import bin2, keypoint_frame
     from percept.control.motion import step_toward
@@ -75,10 +76,8 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
             raise RuntimeError(f"the end-effector did not settle at the bottleneck of {task} in 20 s")
         img, cal = obs.images[cfg.camera], obs.calib[cfg.camera]
         det = BoxKeypointDetector(cfg.detector, camera_preset="d435_wrist")
-        classes = det.meta.extra.get("classes") or ["dsub_a1", "dsub_a2", "dsub_a3"]
-        if env.part.name not in classes:
-            raise ValueError(f"{cfg.detector}: trained on {classes}, not on {env.part.name!r}")
-        dets = [d for d in det(bin2(img.rgb), cfg.score_threshold) if d.class_id == classes.index(env.part.name)]
+        cid = detector_class(det, env.part.name)
+        dets = [d for d in det(bin2(img.rgb), cfg.score_threshold) if d.class_id == cid]
         if not dets:
             raise RuntimeError(f"the detector finds no {env.part.name} in the bottleneck image")
         corners = 2.0 * dets[0].corners

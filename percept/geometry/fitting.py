@@ -126,6 +126,7 @@ def ransac_plane(
     threshold_m: float,
     iterations: int = 200,
     rng: np.random.Generator | None = None,
+    refits: int = 0,
 ) -> tuple[np.ndarray, float, np.ndarray]:
     """Robust plane ``n . x + d = 0`` by RANSAC on 3-point samples, then an SVD refit.
 
@@ -144,6 +145,11 @@ def ransac_plane(
         iterations: number of RANSAC hypotheses (>= 1).
         rng: randomness source; None means ``np.random.default_rng(0)``, so results are
             always reproducible.
+        refits: further SVD refits, each on the points within ``threshold_m`` of the last
+            plane. The first refit uses the inliers of a 3-point hypothesis; with a threshold
+            of ~2 noise sigmas they are a biased sample (a 13 mm-wide face under 1 mm depth
+            noise came out 1.7 deg tilted); refitting on the refit plane's own inliers removes
+            most of that bias.
 
     Returns:
         (normal (3,) unit vector, d in metres, inlier_mask (N,) bool).
@@ -183,6 +189,11 @@ def ransac_plane(
 
     inl = np.abs(Q @ normals[best_k] + offsets[best_k]) <= threshold_m
     n, d = _fit_plane_svd(Q[inl]) if np.count_nonzero(inl) >= 3 else (normals[best_k], offsets[best_k])
+    for _ in range(int(refits)):
+        inl = np.abs(Q @ n + d) <= threshold_m
+        if np.count_nonzero(inl) < 3:
+            break
+        n, d = _fit_plane_svd(Q[inl])
     n, d = _orient(n, float(d))
     mask = np.zeros(P.shape[0], dtype=bool)
     mask[valid_idx] = np.abs(Q @ n + d) <= threshold_m
