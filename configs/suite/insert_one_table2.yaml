@@ -1,9 +1,11 @@
 name: insert_one_table2
 description: >-
-  Insert-One (seed 000) Table II: noise resistance on the AMP 15-pin connector, 10 trials:
-  T_EO noise (in-hand pose, 8 mm / 8 deg sigma) and T_BC noise (camera pose, 8 mm / 8 deg).
-episodes: 10
-pending: [amp15]   # waits for the table start (issue 12 item 3)
+  Insert-One (seed 000) Table II: noise resistance on the AMP 15-pin connector (the paper: 10
+  trials; we run 20): T_EO noise (the part sits in the hand away from the demonstrated grasp,
+  8 mm / 8 deg sigma in the grasp plane) and T_BC noise (the believed camera pose, 8 mm / 8 deg).
+  Episodes start with the part in the hand over the receptacle, so the scripted `direct`
+  reference can run beside the three Insert-One variants.
+episodes: 20
 tables:
   - title: "Insert-One Table II: results of experiments on noise resistance (AMP 15-pin connector)"
     source: seed 000, Table II

@@ -1,4 +1,4 @@
-"""Insert-One (seed 000) from an in-hand start: tracking-based alignment, then impedance search.
+"""Insert-One (seed 000): pick from the table, tracking-based alignment, then impedance search.
 
 Three controllers share this class and one config:
 
@@ -8,6 +8,14 @@ Three controllers share this class and one config:
 * ``insert_one_wo_ics``: the same alignment, then a plain push down the believed hole axis
   (the shared :class:`~percept.control.base.ScriptedInsertion`), no search.
 * ``insert_one_dc``: the paper's Direct Control: eq. 5 once, then the same search.
+
+Start: with the fingers open (the measured gripper width wider than the part's grasp), the
+part is on the table (the seed's setting): it is found by
+:func:`~percept.perception.tracker_init.initialise_on_table`, grasped by eq. 3 and lifted
+(:mod:`percept.control.insert_one_grasp`); the eq. 5 move then carries it over the receptacle
+through a via pose ``transfer_clearance_m`` above the target, and eq. 5 itself re-estimates
+the in-hand pose from the tracked object and the measured hand (eq. 2), as the slip of the
+grasp requires. With the part already in the hand, the alignment starts at once.
 
 What it uses (all in the Observation or known before the episode): the images of the world
 camera(s) its env overrides render, their believed calibration, the measured T_BE and
@@ -23,7 +31,9 @@ A lost track raises :class:`TrackLost`; the harness records the episode as faile
 message (``controller raised: TrackLost: ...``).
 
 Trace: ``e_c`` (eq. 4, rad + m) and ``e_c_trans_mm`` per alignment iteration (believed);
-``drop_mm`` (the TCP drop seen in the search) once, if the search started.
+``drop_mm`` (the TCP drop seen in the search) once, if the search started; from a table
+start also ``init_score`` (the table initialisation's tracker score) and ``grasp_shift_mm`` /
+``grasp_shift_deg`` (the eq. 2 in-hand pose after the lift against the demonstrated T_EO_p).
 """
 from __future__ import annotations
 
@@ -33,6 +43,7 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
+from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import step_toward
 from percept.geometry.se3 import inv_pose, pose_error
@@ -53,7 +64,11 @@ class InsertOneConfig:
     alignment iterations (the eq. 5 move counts as the first). settle_s: wait after the
     set-point reached the reference before measuring (s). v_move, w_move: set-point
     speed limits (m/s, rad/s). search: the search stage. push: the plain push of
-    ``insert_one_wo_ics`` (its approach_clearance is replaced by the demo's clearance)."""
+    ``insert_one_wo_ics`` (its approach_clearance is replaced by the demo's clearance).
+    start: "auto" (the table start when the fingers are open at reset), "table" or
+    "in_hand". grasp: the pick from the table. v_transfer: set-point speed (m/s) of the
+    eq. 5 move after a pick, which first goes to a via pose ``transfer_clearance_m``
+    (world z) above its target."""
 
     checkpoint_params = ("demo",)
 
@@ -70,10 +85,16 @@ class InsertOneConfig:
     w_move: float = 0.5
     search: SearchConfig = field(default_factory=SearchConfig)
     push: ScriptConfig = field(default_factory=ScriptConfig)
+    start: str = "auto"
+    grasp: GraspConfig = field(default_factory=GraspConfig)
+    v_transfer: float = 0.1
+    transfer_clearance_m: float = 0.05
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
             raise ValueError("InsertOneConfig: need max_iterations >= 1, init_updates >= 1, eps > 0")
+        if self.start not in ("auto", "table", "in_hand"):
+            raise ValueError(f"InsertOneConfig.start must be 'auto', 'table' or 'in_hand', got {self.start!r}")
 
 
 _MODELS: dict[tuple, object] = {}
@@ -120,6 +141,19 @@ class InsertOneBase:
         self.tracker = Tracker(self.model, cams, TrackerConfig.from_dict(dict(self.cfg.tracker)))
         self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
         self.up = obs.T_BH_prior[:3, 2] / np.linalg.norm(obs.T_BH_prior[:3, 2])
+        self._trace = {"e_c": [], "e_c_trans_mm": []}
+        self._T_BE_prev = obs.T_BE.copy()
+        self.held = True
+        self.via: np.ndarray | None = None
+        self.iteration = 0
+        self._reached_at: float | None = None
+        self.search: ImpedanceSearch | None = None
+        self.script: ScriptedInsertion | None = None
+        on_table = self.cfg.start == "table" or (
+            self.cfg.start == "auto" and obs.gripper_width > self.part.grasp.width + 0.005)
+        if on_table:
+            self._reset_table(obs)
+            return
         # First guess: the object in the hand as demonstrated, placed in the camera by the
         # robot's motion since the demo (not by the believed T_BC, which may be centimetres
         # off at the object), then expressed in the tracker's (believed) world frame.
@@ -129,19 +163,30 @@ class InsertOneBase:
             self._track(obs)
         self.setpoint = obs.T_BE.copy()
         self.reference = self.setpoint.copy()
-        self.iteration = 0
         self.phase = "align"
-        self._reached_at: float | None = None
-        self.search: ImpedanceSearch | None = None
-        self.script: ScriptedInsertion | None = None
-        self._trace = {"e_c": [], "e_c_trans_mm": []}
         self._begin_iteration(obs)
+
+    def _reset_table(self, obs: Observation) -> None:
+        from percept.perception.tracker_init import TableInitConfig, initialise_on_table
+
+        self.phase = "locate"
+        res = initialise_on_table(self.tracker, obs.images, TableInitConfig(n_yaw=self.cfg.grasp.n_yaw))
+        if res.status != "ok":
+            raise TrackLost(f"the part was not found on the table (best score {res.score:.2f})")
+        self._trace["init_score"] = [float(res.score)]
+        T_g = grasp_pose(self.tracker.T_BO, self.demo.T_EO_p, self.demo.T_BE_p[:3, :3], self.part.symmetry)
+        self.pick = TableGrasp(self.cfg.grasp, T_g, self.part.grasp.width, self.k.dt, obs.T_BE)
+        self.held = False
+        self.phase = "grasp"
 
     def trace(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self._trace.items()}
 
     def _track(self, obs: Observation) -> np.ndarray:
         """Update the tracker on ``obs``; the object pose T_CO in the demo camera's frame."""
+        if self.held:  # the part moves with the hand: predict by the hand's measured motion
+            self.tracker.move(obs.T_BE @ inv_pose(self._T_BE_prev))
+        self._T_BE_prev = obs.T_BE.copy()
         r = self.tracker.update(obs.images)
         if r.status != "ok":
             raise TrackLost(f"tracker lost the object at t = {obs.t:.2f} s in phase {self.phase!r} "
@@ -161,6 +206,11 @@ class InsertOneBase:
             return
         if self.iteration == 0:  # eq. 5 (Direct Control's only move)
             self.reference = direct_target(self.T_BC, self.demo.T_CO_p, T_CO, obs.T_BE)
+            if "init_score" in self._trace:  # after a pick: eq. 2's in-hand pose, over a via pose
+                d, a = pose_error(inv_pose(inv_pose(self.T_BC) @ obs.T_BE) @ T_CO, self.demo.T_EO_p)
+                self._trace["grasp_shift_mm"] = [1e3 * d]
+                self._trace["grasp_shift_deg"] = [float(np.rad2deg(a))]
+                self.via = shifted(self.reference, self.up, self.cfg.transfer_clearance_m)
         else:  # eqs. 6-7 from the measured end-effector pose
             self.reference = feedback_target(self.T_BC, self.demo.T_CO_p, T_CO, obs.T_BE, self.cfg.K_t, self.cfg.K_R)
         self.iteration += 1
@@ -181,6 +231,23 @@ class InsertOneBase:
             self._goal = shifted(self.setpoint, self.up, -(self.demo.clearance_m + self.part.insertion_depth))
 
     def act(self, obs: Observation) -> Action:
+        if self.phase == "grasp":
+            self._track(obs)
+            cmd, done = self.pick.step(obs)
+            self.held = self.pick.held
+            if not done:
+                return Action(cmd, self.pick.phase, False)
+            self.setpoint = self.pick.setpoint.copy()
+            self.phase = "align"
+            self._begin_iteration(obs)
+            return Action(Command(self.setpoint, 0.0), "align", False)
+        if self.phase == "align" and self.via is not None:
+            self._track(obs)
+            self.setpoint = step_toward(self.setpoint, self.via, self.k.dt, self.cfg.v_transfer, self.cfg.w_move)
+            d, a = pose_error(self.setpoint, self.via)
+            if d < 1e-9 and a < 1e-9:
+                self.via = None
+            return Action(Command(self.setpoint, 0.0), "transfer", False)
         if self.phase == "align":
             self._track(obs)
             self.setpoint = step_toward(self.setpoint, self.reference, self.k.dt, self.cfg.v_move, self.cfg.w_move)

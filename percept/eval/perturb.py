@@ -90,6 +90,26 @@ class YawOffset:
         env["receptacle_yaw"] = float(env.get("receptacle_yaw", 0.0)) + float(np.deg2rad(deg))
 
 
+@EFFECTS.register("table_start")
+@dataclass
+class TableStart:
+    """The object starts standing on the table instead of in the hand (Insert-One's
+    setting, Table I): at ``center_mm`` (x, y in the world, mm) plus a uniform offset within
+    +-``jitter_mm`` on each axis, turned ``yaw_deg`` (the published offset angle) plus a uniform
+    +-``yaw_jitter_deg``. The robot knows none of it: it has to find and grasp the part."""
+
+    center_mm: tuple[float, float] = (120.0, -70.0)
+    jitter_mm: float = 20.0
+    yaw_deg: float = 0.0
+    yaw_jitter_deg: float = 0.0
+
+    def configure(self, env: dict, rng: np.random.Generator) -> None:
+        x, y = (np.asarray(self.center_mm, float) + rng.uniform(-1.0, 1.0, 2) * self.jitter_mm) * 1e-3
+        yaw = np.deg2rad(self.yaw_deg + rng.uniform(-1.0, 1.0) * self.yaw_jitter_deg)
+        env["scene"] = {**env.get("scene", {}), "object_start": "table"}
+        env["table_pose"] = [float(x), float(y), float(yaw)]
+
+
 @EFFECTS.register("alignment_error")
 @dataclass
 class AlignmentError:
@@ -212,10 +232,14 @@ class HybridVSStart:
 @EFFECTS.register("knock")
 @dataclass
 class Knock:
-    """External knock after the grasp (Insert-One Fig. 6: about +-1 cm, +-10 deg): at
-    ``at_s`` the object is displaced in the grasp plane, uniformly within +-``trans_mm``
-    along the end-effector's x and z and +-``rot_deg`` about the finger-closing axis y,
-    then the physics carries on (the fingers keep it in its new pose).
+    """External knock after the grasp (Insert-One Fig. 6: about +-1 cm, +-10 deg): at the
+    first control step at or after ``at_s`` at which the object is held (both finger pads
+    touch it and it is at least ``lift_mm`` above its resting height on the table, so from a
+    table start only once it has been picked up) it is displaced in the grasp plane: along
+    the end-effector's x and z and about the finger-closing axis y, uniformly within
+    +-``trans_mm`` / +-``rot_deg`` (``distribution``: "uniform"), or Gaussian with those as
+    sigmas ("normal": Insert-One Table II's T_EO noise from a table start); then the
+    physics carries on (the fingers keep it in its new pose).
 
     A force pulse through ``xfrc_applied`` over one control period does not give a
     controllable displacement: the friction grasp either absorbs it (<0.3 mm at 30 N) or
@@ -224,6 +248,12 @@ class Knock:
     trans_mm: float = 10.0
     rot_deg: float = 10.0
     at_s: float = 0.2
+    lift_mm: float = 10.0
+    distribution: str = "uniform"
+
+    def __post_init__(self) -> None:
+        if self.distribution not in ("uniform", "normal"):
+            raise ConfigError(f"knock.distribution must be 'uniform' or 'normal', got {self.distribution!r}")
 
     def hook(self) -> "KnockHook":
         return KnockHook(self)
@@ -239,9 +269,17 @@ class KnockHook:
     def after_step(self, env, obs, rng: np.random.Generator) -> dict | None:
         if self.done or obs.t < self.p.at_s:
             return None
+        info = env.info()
+        rest_z = -float(env.part.obj.bounds()[0, 2])
+        if not info.finger_contact or info.T_BO[2, 3] - rest_z < self.p.lift_mm * 1e-3:
+            return None
         self.done = True
-        dx, dz = rng.uniform(-1, 1, 2) * self.p.trans_mm * 1e-3
-        ang = rng.uniform(-1, 1) * np.deg2rad(self.p.rot_deg)
+        if self.p.distribution == "uniform":
+            u = rng.uniform(-1, 1, 3)
+        else:
+            u = rng.normal(0.0, 1.0, 3)
+        dx, dz = u[:2] * self.p.trans_mm * 1e-3
+        ang = u[2] * np.deg2rad(self.p.rot_deg)
         # Rotate about the finger axis through the TCP, then slide in the grasp plane.
         env.displace_object_in_hand(make_pose(rot_y(ang), [dx, 0.0, dz]))
         return {"knock": {"t": obs.t, "dx_mm": 1e3 * dx, "dz_mm": 1e3 * dz, "rot_deg": float(np.rad2deg(ang))}}

@@ -185,6 +185,14 @@ class Tracker:
             self.hists[f.cam.name] = f.hist
         self.status = "ok"
 
+    def move(self, T_delta: np.ndarray) -> None:
+        """Predict a known rigid motion of the object, ``T_BO <- T_delta @ T_BO`` (world
+        frame; e.g. the end-effector's own motion while it holds the part), keeping the
+        colour model; the next :meth:`update` refines from there."""
+        if self.T_BO is None:
+            raise RuntimeError("Tracker.move before set_pose")
+        self.T_BO = np.asarray(T_delta, float) @ self.T_BO
+
     # --- per-frame --------------------------------------------------------------------
     def frames(self, images, fresh_histograms: bool = False) -> list[_Frame]:
         """The per-camera inputs of one update from ``images`` (cameras without images are

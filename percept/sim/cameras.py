@@ -125,6 +125,11 @@ PRESETS: dict[str, CameraPreset] = {p.name: p for p in (
     CameraPreset("front", "front", "world", pos=(0.45, 0.0, 0.30), lookat=(0.0, 0.0, 0.02),
                  up=(0.0, 0.0, 1.0), hfov_deg=40.0, vfov_deg=40.0, native_width=640, native_height=640,
                  doc="fixed world camera in front of the table, 40 x 40 deg"),
+    # Insert-One's second fixed camera (its dual-camera tracking setup): 90 deg round from
+    # "front", on the table's -y side, seeing the table start area and the receptacle.
+    CameraPreset("side", "side", "world", pos=(0.10, -0.50, 0.30), lookat=(0.05, -0.05, 0.02),
+                 up=(0.0, 0.0, 1.0), hfov_deg=40.0, vfov_deg=40.0, native_width=640, native_height=640,
+                 doc="second fixed world camera on the table's side, 40 x 40 deg"),
 )}
 
 

@@ -82,7 +82,10 @@ class EnvConfig:
     start_offset_E: (x, y, z, rx, ry, rz) (m, rad) applied last to the in-hand start pose, in
     the end-effector frame: ``T_BE <- T_BE @ make_pose(euler_xyz(rx, ry, rz), (x, y, z))``
     (Yan's eye-in-hand start: retreat along E's z, shift along E's x, then a random 6-DoF
-    offset of A relative to a tilted B)."""
+    offset of A relative to a tilted B).
+    table_pose: (x, y, yaw) (m, m, rad) where the object stands upright on the table at
+    reset when ``scene.object_start`` is "table" (Insert-One's start: the robot has to find
+    and grasp it; the end-effector waits open, 0.3 m above the table origin)."""
 
     scene: SceneConfig = field(default_factory=SceneConfig)
     control_hz: float = 20.0
@@ -100,6 +103,7 @@ class EnvConfig:
     appearance: Appearance | None = None
     receptacle_yaw: float = 0.0
     start_offset_E: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    table_pose: tuple[float, float, float] = (0.15, -0.10, 0.0)
 
     def __post_init__(self) -> None:
         if self.control_hz <= 0 or self.chunk_steps < 1:
@@ -200,7 +204,9 @@ class InsertionEnv:
         else:
             T_BE = make_pose(t=[0.0, 0.0, 0.3])
             self.ee.place(T_BE, 2 * 0.05)
-            self._set_object(make_pose(rot_z(0.0), [0.15, -0.1, 0.0005]))
+            x, y, yaw = (float(v) for v in cfg.table_pose)
+            # 0.5 mm up: the part settles onto the table during settle_s
+            self._set_object(make_pose(rot_z(yaw), [x, y, 0.0005 - float(self.part.obj.bounds()[0, 2])]))
             self._target, self._gripper = T_BE, 2 * 0.05
         mujoco.mj_forward(m, d)
         self._peak_force = self._peak_pen = 0.0

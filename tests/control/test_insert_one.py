@@ -186,3 +186,35 @@ def test_closed_loop_episode_through_the_harness():
     rec = _episode({})
     assert rec["success"], rec["failure"]
     assert len(rec["trace"]["e_c"]) >= 2 and "drop_mm" in rec["trace"]
+
+
+def _table_episode(effects: dict, controller: str = "insert_one", task: str = "amp15", seed: int = 0):
+    from percept.eval.catalog import Catalog
+    from percept.eval.runner import EpisodeJob, run_episode
+
+    cat = Catalog(controllers={controller: {"params": {"demo": DEMO}}})
+    pert = cat.perturb("table", {"effects": effects})
+    return run_episode(EpisodeJob(cat.task(task), cat.controller(controller), pert, seed, 1, "fp"))
+
+
+@pytest.mark.slow
+def test_table_start_picks_a_part_turned_45_deg_and_inserts_it():
+    """The seed's setting: found on the table, grasped by eq. 3 with the wrist turned 45 deg,
+    re-estimated in the hand, carried over and inserted (~20 s)."""
+    rec = _table_episode({"calibration_noise": {"sigma_mm": 1.0, "sigma_deg": 0.1}, "table_start": {"yaw_deg": 45}})
+    assert rec["success"], rec["failure"]
+    phases = [p for _, p in rec["phases"]]
+    assert phases[:4] == ["approach_grasp", "descend_grasp", "close", "lift"] and "transfer" in phases
+    tr = rec["trace"]
+    assert tr["init_score"][0] > 0.5 and tr["grasp_shift_mm"][0] < 5.0
+    assert tr["e_c"][0] > 0.1 and tr["e_c"][-1] < 0.03  # carried ~0.2 m and ~45 deg onto the demo pose
+
+
+@pytest.mark.slow
+def test_a_part_out_of_every_camera_fails_at_the_start_with_its_reason():
+    """Standing behind the front camera, the part cannot be found: the episode fails at once,
+    it does not grope about the table (~3 s)."""
+    rec = _table_episode({"table_start": {"center_mm": [600.0, 0.0], "jitter_mm": 0.0}})
+    assert rec["success"] is False
+    assert rec["failure"].startswith("controller raised: TrackLost: the part was not found on the table")
+    assert rec["control_steps"] == 0

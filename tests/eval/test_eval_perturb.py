@@ -97,3 +97,47 @@ def test_yaw_offset_turns_the_receptacle_where_neither_t_be_nor_the_prior_shows_
     assert abs(off) < np.deg2rad(0.5) and abs(info0.yaw_error) < np.deg2rad(0.5)
     env0.close()
     env1.close()
+
+
+def test_table_start_stands_the_part_on_the_table_at_the_drawn_pose():
+    from percept.sim.env import InsertionEnv
+
+    effects = [["table_start", {"yaw_deg": 30, "jitter_mm": 20}]]
+    env_dict, _ = apply_effects(effects, {"scene": {"part": "amp15"}}, np.random.default_rng(4))
+    cfg = env_config_from_dict(env_dict)
+    assert cfg.scene.object_start == "table"
+    x, y, yaw = cfg.table_pose
+    assert abs(x - 0.12) <= 0.02 and abs(y + 0.07) <= 0.02 and yaw == pytest.approx(np.deg2rad(30))
+    env = InsertionEnv(cfg)
+    try:
+        obs = env.reset(0)
+        T = env.object_pose()
+        assert T[:2, 3] == pytest.approx([x, y], abs=5e-4)
+        assert _yaw(T[:3, :3]) == pytest.approx(np.deg2rad(30), abs=np.deg2rad(0.5))
+        assert T[2, 2] > np.cos(np.deg2rad(0.5))  # upright, resting on its base
+        assert abs(T[2, 3] + env.part.obj.bounds()[0, 2]) < 1e-3
+        assert obs.gripper_width > env.part.grasp.width + 0.01  # the hand waits open: nothing held
+    finally:
+        env.close()
+
+
+def test_knock_waits_until_the_part_has_been_picked_up():
+    """From a table start the part is never lifted by a controller that holds still, so the
+    knock (after the grasp) must not fire; from the in-hand start it fires."""
+    cat = Catalog()
+    still = cat.controller("faulty", {"controller": "faulty", "module": "percept.eval.testing",
+                                      "params": {"raise_at": 0}})
+    task = cat.task("default", {"env": {"scene": {"part": "round_peg_round_hole"}}, "max_sim_s": 0.6})
+    on_table = cat.perturb("knock+table_start")
+    rec = run_episode(EpisodeJob(task, still, on_table, 0, 5, "fp"))
+    assert not [e for e in rec["events"] if "knock" in e]
+    rec = run_episode(EpisodeJob(task, still, cat.perturb("knock"), 0, 5, "fp"))
+    assert [e for e in rec["events"] if "knock" in e]
+
+
+def test_knock_distribution_is_checked():
+    from percept.eval.perturb import Knock
+    from percept.strict import ConfigError
+
+    with pytest.raises(ConfigError, match="distribution"):
+        Knock(distribution="gaussian")

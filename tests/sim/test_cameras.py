@@ -89,7 +89,7 @@ def test_preset_configs_are_strict_and_round_trip():
     assert (cam.width, cam.height) == (192, 125) and cam.mount == "hand"
     again = scene_config_from_dict({"cameras": [to_plain(cam)]}).cameras[0]
     assert again == cam
-    with pytest.raises(ConfigError, match="valid presets: d435_wrist, front, yan_gocator"):
+    with pytest.raises(ConfigError, match="valid presets: d435_wrist, front, side, yan_gocator"):
         scene_config_from_dict({"cameras": [{"preset": "d435"}]})
     with pytest.raises(ConfigError, match="fixes pos"):
         scene_config_from_dict({"cameras": [{"preset": "d435_wrist", "pos": [0, 0, 0]}]})

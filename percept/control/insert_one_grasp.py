@@ -1,0 +1,124 @@
+"""Insert-One's table start (seed 000, Sec. III-C): find the part on the table, grasp it by
+eq. 3, lift it; the in-hand pose is then re-estimated by eq. 2 in the alignment stage.
+
+Frames as in :mod:`percept.control.insert_one_align`: B world (robot base), C the demo's
+camera, E end-effector (TCP), O object. Metres, radians.
+
+* :func:`grasp_pose` is eq. 3, ``T_BE = T_BC T_CO T_EO_p^-1``, with ``T_BC T_CO`` the
+  tracker's pose in its (believed) world frame. A part with a rotational symmetry (the
+  ``symmetry`` order of its mating; 0 = round) looks the same under those turns, so of the
+  equivalent object poses the one whose grasp turns the wrist least from the demonstrated
+  end-effector orientation is taken (a gear found at any yaw needs no 180 deg wrist turn).
+* :class:`TableGrasp` runs the pick: over the grasp pose (open), down onto it, close, lift.
+  The tracker follows the part the whole time (it is what the robot sees; the fingers
+  occlude it while closing); once the fingers have closed, each prediction is moved by the
+  end-effector's own measured motion (:meth:`~percept.perception.tracker.Tracker.move`).
+
+Nothing here reads ground truth: the first pose comes from
+:func:`~percept.perception.tracker_init.initialise_on_table` on the first frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from percept.control.motion import step_toward
+from percept.geometry.se3 import inv_pose, make_pose, pose_error
+from percept.geometry.so3 import rot_z
+from percept.sim.observation import Command, Observation
+
+
+@dataclass
+class GraspConfig:
+    """approach_m: height of the pre-grasp pose above the grasp pose, along world z (m).
+    open_margin_m: fingers open this much wider than the part's grasp width (m), at most
+    ``max_open_m``. v_free / v_descend: set-point speeds towards the pre-grasp pose and
+    down onto the part (m/s); w_free: rotational speed limit (rad/s). close_s: time the
+    fingers get to close (s). lift_m: lift after closing (m). n_yaw: yaw hypotheses of the
+    table initialisation (evenly spaced over 360 deg)."""
+
+    approach_m: float = 0.06
+    open_margin_m: float = 0.03
+    max_open_m: float = 0.1
+    v_free: float = 0.1
+    v_descend: float = 0.03
+    w_free: float = 1.0
+    close_s: float = 0.6
+    lift_m: float = 0.06
+    n_yaw: int = 12
+
+    def __post_init__(self) -> None:
+        if min(self.approach_m, self.v_free, self.v_descend, self.w_free, self.close_s, self.lift_m) <= 0:
+            raise ValueError("GraspConfig: approach_m, speeds, close_s and lift_m must be > 0")
+
+
+def grasp_pose(T_BO: np.ndarray, T_EO_p: np.ndarray, R_BE_ref: np.ndarray, symmetry: int = 1) -> np.ndarray:
+    """Eq. 3: the end-effector pose that holds the object found at ``T_BO`` (world, believed)
+    the way the demonstration held it (``T_EO_p``). ``symmetry``: the part's rotational
+    symmetry order about O's z (1 = none, 0 = continuous); among the equivalent object poses,
+    the grasp closest in orientation to ``R_BE_ref`` (the demonstrated end-effector
+    orientation) is returned.
+
+    >>> T = grasp_pose(make_pose(rot_z(np.pi)), np.eye(4), np.eye(3), symmetry=2)
+    >>> bool(np.allclose(T, np.eye(4)))
+    True
+    """
+    n = 72 if symmetry == 0 else max(1, int(symmetry))
+    best, best_ang = None, np.inf
+    for k in range(n):
+        T = T_BO @ make_pose(rot_z(2.0 * np.pi * k / n)) @ inv_pose(T_EO_p)
+        ang = float(np.arccos(np.clip((np.trace(R_BE_ref.T @ T[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)))
+        if ang < best_ang - 1e-12:
+            best, best_ang = T, ang
+    return best
+
+
+class TableGrasp:
+    """The pick from the table, one control period per :meth:`step`.
+
+    ``track(obs, held)`` is the owner's tracker update (it raises when the track is lost);
+    ``T_BE_grasp`` the eq. 3 pose; ``width`` the part's grasp width (m)."""
+
+    def __init__(self, cfg: GraspConfig, T_BE_grasp: np.ndarray, width: float, dt: float, T_BE0: np.ndarray):
+        self.cfg, self.dt = cfg, dt
+        self.T_grasp = np.asarray(T_BE_grasp, float)
+        self.T_pre = self.T_grasp.copy()
+        self.T_pre[2, 3] += cfg.approach_m
+        self.T_lift = self.T_grasp.copy()
+        self.T_lift[2, 3] += cfg.lift_m
+        self.open = min(cfg.max_open_m, width + cfg.open_margin_m)
+        self.setpoint = np.asarray(T_BE0, float).copy()
+        self.phase = "approach_grasp"
+        self._closed_at: float | None = None
+
+    @property
+    def held(self) -> bool:
+        """Whether the fingers have been commanded closed (the part moves with the hand)."""
+        return self._closed_at is not None
+
+    def step(self, obs: Observation) -> tuple[Command, bool]:
+        """The command of this period and whether the pick is over (part lifted)."""
+        c = self.cfg
+        if self.phase == "approach_grasp":
+            self.setpoint = step_toward(self.setpoint, self.T_pre, self.dt, c.v_free, c.w_free)
+            if _at(self.setpoint, self.T_pre):
+                self.phase = "descend_grasp"
+            return Command(self.setpoint, self.open), False
+        if self.phase == "descend_grasp":
+            self.setpoint = step_toward(self.setpoint, self.T_grasp, self.dt, c.v_descend, c.w_free)
+            if _at(self.setpoint, self.T_grasp):
+                self.phase = "close"
+                self._closed_at = obs.t
+            return Command(self.setpoint, self.open), False
+        if self.phase == "close":
+            if obs.t - self._closed_at >= c.close_s:
+                self.phase = "lift"
+            return Command(self.setpoint, 0.0), False
+        self.setpoint = step_toward(self.setpoint, self.T_lift, self.dt, c.v_descend, c.w_free)
+        return Command(self.setpoint, 0.0), _at(self.setpoint, self.T_lift)
+
+
+def _at(T_a: np.ndarray, T_b: np.ndarray) -> bool:
+    d, a = pose_error(T_a, T_b)
+    return d < 1e-9 and a < 1e-9

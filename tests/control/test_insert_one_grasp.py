@@ -1,0 +1,72 @@
+"""Insert-One's table start: eq. 3 and the pick's phases (numerical, no rendering)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose
+from percept.geometry.se3 import inv_pose, make_pose
+from percept.geometry.so3 import rot_z, so3_exp
+from percept.sim.observation import Observation
+
+
+def _yaw(T):
+    return float(np.degrees(np.arctan2(T[1, 0], T[0, 0])))
+
+
+def test_grasp_pose_is_eq_3():
+    rng = np.random.default_rng(0)
+    T_BO = make_pose(so3_exp(rng.normal(0, 0.3, 3)), rng.normal(0, 0.1, 3))
+    T_EO_p = make_pose(so3_exp(rng.normal(0, 0.1, 3)), [0.001, -0.002, -0.026])
+    T = grasp_pose(T_BO, T_EO_p, np.eye(3), symmetry=1)
+    # holding the object as demonstrated puts it exactly where it was found
+    np.testing.assert_allclose(T @ T_EO_p, T_BO, atol=1e-12)
+
+
+def test_a_polarised_part_keeps_its_yaw_and_a_round_one_turns_the_wrist_least():
+    T_BO = make_pose(rot_z(np.deg2rad(170.0)), [0.15, -0.1, 0.0])
+    T_EO_p = make_pose(t=[0, 0, -0.026])
+    # polarised (order 1): the only grasp is the one turned with the part, 170 deg
+    assert _yaw(grasp_pose(T_BO, T_EO_p, np.eye(3), symmetry=1)) == pytest.approx(170.0)
+    # two-fold: the half-turned equivalent, -10 deg; round: the demo's own yaw
+    assert _yaw(grasp_pose(T_BO, T_EO_p, np.eye(3), symmetry=2)) == pytest.approx(-10.0)
+    assert abs(_yaw(grasp_pose(T_BO, T_EO_p, np.eye(3), symmetry=0))) <= 2.5 + 1e-9
+    for sym in (0, 1, 2):  # every choice still holds the part at its found position
+        T = grasp_pose(T_BO, T_EO_p, np.eye(3), symmetry=sym)
+        np.testing.assert_allclose((T @ T_EO_p)[:3, 3], T_BO[:3, 3], atol=1e-12)
+
+
+def _obs(t, T_BE, width):
+    return Observation(t=t, T_BE=T_BE, wrench=np.zeros(6), gripper_width=width, images={}, calib={},
+                       T_BH_prior=np.eye(4))
+
+
+def test_pick_goes_over_the_part_open_closes_on_it_then_lifts():
+    cfg = GraspConfig()
+    T_g = make_pose(rot_z(0.5), [0.15, -0.1, 0.026])
+    pick = TableGrasp(cfg, T_g, width=0.023, dt=0.05, T_BE0=make_pose(t=[0, 0, 0.3]))
+    phases, t, done, T = [], 0.0, False, make_pose(t=[0, 0, 0.3])
+    lowest_open = np.inf
+    while not done and t < 60:
+        cmd, done = pick.step(_obs(t, T, 0.05))
+        T = cmd.T_BE  # a perfect robot
+        phases.append(pick.phase)
+        if cmd.gripper > 0:
+            assert cmd.gripper == pytest.approx(0.023 + cfg.open_margin_m)
+            lowest_open = min(lowest_open, T[2, 3])
+        else:  # closed only at the grasp pose and above it
+            assert np.linalg.norm(T[:2, 3] - T_g[:2, 3]) < 1e-9 and T[2, 3] >= T_g[2, 3] - 1e-9
+        t += 0.05
+    assert done and pick.held
+    assert [p for i, p in enumerate(phases) if i == 0 or p != phases[i - 1]] == \
+        ["approach_grasp", "descend_grasp", "close", "lift"]
+    assert lowest_open == pytest.approx(T_g[2, 3])  # opened all the way down to the grasp
+    np.testing.assert_allclose(T, make_pose(rot_z(0.5), [0.15, -0.1, 0.026 + cfg.lift_m]), atol=1e-9)
+    # the fingers had close_s to close before the lift began
+    n_close = phases.count("close")
+    assert n_close * 0.05 >= cfg.close_s - 1e-9
+
+
+def test_grasp_config_rejects_non_positive_values():
+    with pytest.raises(ValueError, match="GraspConfig"):
+        GraspConfig(close_s=0.0)
