@@ -52,7 +52,10 @@ class SuiteBody:
     cell sets its own (>= 1). ``cells``: ``{task, controller, perturb, episodes}`` selectors
     (each value a name or a list: the product is taken). ``tables``: seed tables
     (:class:`TableSpec`). ``pending``: names later issues add (cells using them are skipped
-    with a note). ``tasks`` / ``controllers`` / ``perturbations``: inline bodies by name."""
+    with a note). ``tasks`` / ``controllers`` / ``perturbations``: inline bodies by name.
+    ``numerical``: ``{module, params}``, a study that runs no env episodes (no cells or tables
+    then): ``module.check_params(params)`` validates it here, ``module.run_numerical(params,
+    out, seed)`` runs it (:func:`percept.eval.cli.evaluate`)."""
 
     name: str = ""
     description: str = ""
@@ -63,6 +66,23 @@ class SuiteBody:
     tasks: dict = field(default_factory=dict)
     controllers: dict = field(default_factory=dict)
     perturbations: dict = field(default_factory=dict)
+    numerical: dict = field(default_factory=dict)
+
+
+_NUMERICAL_KEYS = {"module", "params"}
+
+
+def _numerical(body: SuiteBody, name: str) -> dict:
+    """A numerical suite's ``{module, params}``, checked: the module imports and accepts the params."""
+    import importlib
+
+    check_keys(body.numerical, _NUMERICAL_KEYS, f"suite {name} numerical")
+    if body.cells or body.tables:
+        raise ConfigError(f"suite {name}: a numerical suite has no cells or tables")
+    module = importlib.import_module(str(body.numerical.get("module") or ""))
+    params = to_plain(body.numerical.get("params") or {})
+    module.check_params(params)
+    return {"module": module.__name__, "params": params}
 
 
 def _episodes(n: Any, where: str) -> int:
@@ -206,6 +226,8 @@ class Catalog:
         label = raw.get("name") or (spec if isinstance(spec, str) else "suite")
         body = from_dict(SuiteBody, raw, f"suite {label}")
         name = body.name or label
+        if body.numerical:
+            return Suite(name, description=body.description, numerical=_numerical(body, name))
         _episodes(body.episodes, f"suite {name}")
         if episodes is not None:
             _episodes(episodes, f"suite {name} (episodes override)")

@@ -113,6 +113,8 @@ def evaluate(cfg: EvalConfig | Mapping[str, Any], config_root: str | Path | None
         suite = resolve_suite(cfg, catalog)
     except KeyError as exc:  # an unknown name (the message lists the valid ones)
         raise ConfigError(_one_line(exc)) from exc
+    if suite.numerical:
+        return evaluate_numerical(suite, cfg)
     check_tasks(suite)
     out = Path(cfg.out or default_out(suite, cfg.shard))
     out.mkdir(parents=True, exist_ok=True)
@@ -141,3 +143,28 @@ def _write_config(out: Path, cfg: EvalConfig, suite: Suite) -> None:
 
     write_text_atomic(out / "config.yaml", OmegaConf.to_yaml(OmegaConf.create(to_plain(cfg))))
     write_json(out / "suite.json", suite.to_plain())
+
+
+def evaluate_numerical(suite: Suite, cfg: EvalConfig) -> dict:
+    """A suite with ``numerical`` (no env episodes): ``module.run_numerical(params, out, seed)``
+    writes its files into ``out`` and returns (text, summary); summary.json, config.yaml and
+    suite.json go beside them as for episode suites. episodes and shard do not apply."""
+    import importlib
+
+    for key in ("episodes", "shard"):
+        if getattr(cfg, key) is not None:
+            raise ConfigError(f"suite {suite.name} is a numerical study: {key}= does not apply "
+                              f"(set suite.numerical.params.<key> instead)")
+    out = Path(cfg.out or default_out(suite, None))
+    out.mkdir(parents=True, exist_ok=True)
+    _write_config(out, cfg, suite)
+    t0 = time.perf_counter()
+    text, summary = importlib.import_module(suite.numerical["module"]).run_numerical(
+        dict(suite.numerical["params"]), out, cfg.seed)
+    meta = {"suite": suite.name, "description": suite.description, "out": str(out),
+            "created": _dt.datetime.now().isoformat(timespec="seconds"),
+            "wall_time_s": round(time.perf_counter() - t0, 2), "seed": cfg.seed}
+    summary = {**meta, **summary}
+    write_json(out / "summary.json", summary)
+    print(text)
+    return summary

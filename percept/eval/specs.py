@@ -159,6 +159,9 @@ class Suite:
     tables: list[TableSpec] = field(default_factory=list)
     description: str = ""
     skipped: list[str] = field(default_factory=list)  # cells not run (pending names), why
+    # {module, params}: a numerical study run instead of env episodes (then no cells), e.g.
+    # Insert-One's Fig. 4; ``module.run_numerical(params, out, seed)`` does the work.
+    numerical: dict = field(default_factory=dict)
 
     def effect_kinds(self) -> dict[str, list[str]]:
         """Perturbation name -> its effect kinds, over the suite's cells (for the report)."""
@@ -175,4 +178,5 @@ class Suite:
         cells = [Cell(TaskSpec(**c["task"]), ControllerSpec(**c["controller"]), PerturbSpec(**c["perturb"]),
                       c["episodes"]) for c in d.get("cells", [])]
         tables = [TableSpec(**t) for t in d.get("tables", [])]
-        return Suite(d["name"], cells, tables, d.get("description", ""), list(d.get("skipped", [])))
+        return Suite(d["name"], cells, tables, d.get("description", ""), list(d.get("skipped", [])),
+                     dict(d.get("numerical") or {}))

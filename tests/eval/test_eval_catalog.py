@@ -42,7 +42,7 @@ def test_every_part_pair_is_a_task(cat):
 @pytest.mark.parametrize("name", sorted(Catalog().files("suite")))
 def test_every_suite_resolves(cat, name):
     suite = cat.suite(name)
-    assert suite.cells or suite.skipped
+    assert suite.cells or suite.skipped or suite.numerical
     keys = [c.key for c in suite.cells]
     assert len(keys) == len(set(keys))
 
