@@ -33,6 +33,10 @@ What the law is fed as "measured T_CO" decides where it goes (``measured``):
   |1 - K_R exp(i theta)| per step (theta: the angle of T_BC's rotation error), so with
   K_R = 0.3 it converges for theta below ~80 deg, and the translation part (K_t = 1) by
   |1 - exp(i theta)| = 2 sin(theta / 2), below 60 deg; K_R > 2 overshoots and diverges.
+  Our controller reads T_CO = T_BC'^-1 T_BO from a tracker that places its camera at T_BC',
+  which cancels exactly with one camera (``insert_one`` tracks with ``front`` alone); fused
+  cameras with independent calibration errors would not cancel, and T_CO would then depend
+  on the belief.
 * ``chain``: T_CO' = T_BC'^-1 T_BE T_EO', what the believed kinematic chain predicts.
   The law is then consistent with its own belief and stays where eq. 5 put it: the true
   e_c does not fall below Direct Control's (the pose offset by the noise). Only a
