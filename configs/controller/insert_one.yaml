@@ -1,9 +1,10 @@
 description: >-
-  Insert-One (seed 000): tracks the object with the fixed front camera, aligns it to the one-shot
+  Insert-One (seed 000): tracks the object with the two fixed cameras (front, the major one, and side), aligns it to the one-shot
   demonstration (eq. 5, then eqs. 6-8 until e_c < eps), then the windmill impedance search with drop detection.
 params:
   demo: demos/insert_one.json   # python -m percept.eval.insert_one_demo task=<part> out=demos/insert_one.json
 env:
-  obs_cameras: {front: rgbd}
+  obs_cameras: {front: rgbd, side: rgbd}   # the seed's two tracking cameras; front is the major one
+  calib_rig: front                          # calibrated to each other: one T_BC error for both
   scene:
-    cameras: [{preset: d435_wrist, scale: 0.2}, {preset: front, scale: 0.5}]   # front at 320 x 320 for tracking
+    cameras: [{preset: d435_wrist, scale: 0.2}, {preset: front, scale: 0.5}, {preset: side, scale: 0.5}]   # 320 x 320 for tracking

@@ -3,6 +3,7 @@ description: >-
 params:
   demo: demos/insert_one.json
 env:
-  obs_cameras: {front: rgbd}
+  obs_cameras: {front: rgbd, side: rgbd}   # the seed's two tracking cameras; front is the major one
+  calib_rig: front                          # calibrated to each other: one T_BC error for both
   scene:
-    cameras: [{preset: d435_wrist, scale: 0.2}, {preset: front, scale: 0.5}]
+    cameras: [{preset: d435_wrist, scale: 0.2}, {preset: front, scale: 0.5}, {preset: side, scale: 0.5}]   # 320 x 320 for tracking

@@ -43,7 +43,7 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
-from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose
+from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose, nearest_equivalent
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import step_toward
 from percept.geometry.se3 import inv_pose, pose_error
@@ -68,7 +68,9 @@ class InsertOneConfig:
     start: "auto" (the table start when the fingers are open at reset), "table" or
     "in_hand". grasp: the pick from the table. v_transfer: set-point speed (m/s) of the
     eq. 5 move after a pick, which first goes to a via pose ``transfer_clearance_m``
-    (world z) above its target."""
+    (world z) above its target. self_filter: hide the pixels the robot's own hand covers
+    from the tracker (:func:`~percept.perception.hand_mask.hand_mask`, from the measured
+    T_BE and finger opening)."""
 
     checkpoint_params = ("demo",)
 
@@ -89,6 +91,7 @@ class InsertOneConfig:
     grasp: GraspConfig = field(default_factory=GraspConfig)
     v_transfer: float = 0.1
     transfer_clearance_m: float = 0.05
+    self_filter: bool = True
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
@@ -187,16 +190,26 @@ class InsertOneBase:
         if self.held:  # the part moves with the hand: predict by the hand's measured motion
             self.tracker.move(obs.T_BE @ inv_pose(self._T_BE_prev))
         self._T_BE_prev = obs.T_BE.copy()
-        r = self.tracker.update(obs.images)
+        masks = None
+        if self.cfg.self_filter:
+            from percept.perception.hand_mask import hand_mask
+
+            masks = {c.name: hand_mask(c.K, c.T_BC, obs.T_BE, obs.gripper_width) for c in self.tracker.cameras}
+        r = self.tracker.update(obs.images, masks)
         if r.status != "ok":
             raise TrackLost(f"tracker lost the object at t = {obs.t:.2f} s in phase {self.phase!r} "
                             f"(score {r.score:.2f}, {r.n_depth} depth / {r.n_region} region residuals)")
-        return inv_pose(self.T_BC) @ r.T_BO
+        return self._T_CO()
+
+    def _T_CO(self) -> np.ndarray:
+        """The tracked object pose in the demo camera's frame, as the symmetric equivalent
+        nearest the demonstrated one (a round gear's yaw is no error to correct)."""
+        return nearest_equivalent(inv_pose(self.T_BC) @ self.tracker.T_BO, self.demo.T_CO_p, self.part.symmetry)
 
     def _begin_iteration(self, obs: Observation) -> None:
         """Measure e_c on the current frame and pick the next reference, or leave the
         alignment stage."""
-        T_CO = inv_pose(self.T_BC) @ self.tracker.T_BO
+        T_CO = self._T_CO()
         e_c = pose_dist(T_CO, self.demo.T_CO_p)
         self._trace["e_c"].append(e_c)
         self._trace["e_c_trans_mm"].append(1e3 * float(np.linalg.norm(T_CO[:3, 3] - self.demo.T_CO_p[:3, 3])))

@@ -53,6 +53,22 @@ class GraspConfig:
             raise ValueError("GraspConfig: approach_m, speeds, close_s and lift_m must be > 0")
 
 
+def nearest_equivalent(T: np.ndarray, T_ref: np.ndarray, symmetry: int = 1) -> np.ndarray:
+    """Of the poses ``T @ rot_z(2 pi k / symmetry)`` that a part with that rotational symmetry
+    about its z axis cannot be told apart in (1 = none, 0 = continuous: 5 deg steps), the
+    one whose orientation is closest to ``T_ref``'s.
+
+    >>> T = nearest_equivalent(make_pose(rot_z(np.pi)), np.eye(4), symmetry=2)
+    >>> bool(np.allclose(T, np.eye(4)))
+    True
+    """
+    n = 72 if symmetry == 0 else max(1, int(symmetry))
+    R_ref = np.asarray(T_ref, float)[:3, :3]
+    cands = [T @ make_pose(rot_z(2.0 * np.pi * k / n)) for k in range(n)]
+    angs = [np.arccos(np.clip((np.trace(R_ref.T @ C[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)) for C in cands]
+    return cands[int(np.argmin(angs))]
+
+
 def grasp_pose(T_BO: np.ndarray, T_EO_p: np.ndarray, R_BE_ref: np.ndarray, symmetry: int = 1) -> np.ndarray:
     """Eq. 3: the end-effector pose that holds the object found at ``T_BO`` (world, believed)
     the way the demonstration held it (``T_EO_p``). ``symmetry``: the part's rotational
@@ -64,14 +80,10 @@ def grasp_pose(T_BO: np.ndarray, T_EO_p: np.ndarray, R_BE_ref: np.ndarray, symme
     >>> bool(np.allclose(T, np.eye(4)))
     True
     """
-    n = 72 if symmetry == 0 else max(1, int(symmetry))
-    best, best_ang = None, np.inf
-    for k in range(n):
-        T = T_BO @ make_pose(rot_z(2.0 * np.pi * k / n)) @ inv_pose(T_EO_p)
-        ang = float(np.arccos(np.clip((np.trace(R_BE_ref.T @ T[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)))
-        if ang < best_ang - 1e-12:
-            best, best_ang = T, ang
-    return best
+    # T_BE = T_BO_k T_EO_p^-1 is closest to R_BE_ref exactly when T_BO_k is closest to
+    # R_BE_ref T_EO_p (rotation distance is invariant under right multiplication).
+    T_ref = make_pose(np.asarray(R_BE_ref, float)) @ T_EO_p
+    return nearest_equivalent(T_BO, T_ref, symmetry) @ inv_pose(T_EO_p)
 
 
 class TableGrasp:

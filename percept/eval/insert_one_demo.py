@@ -3,7 +3,8 @@
 The object is put at the pre-insertion pose above the receptacle with ground truth (the
 env's in-hand start with no offsets or noise: the nominal grasp, ``approach_height`` above
 the opening) and one RGB-D frame of the controller's camera is taken, as the controller's
-env overrides render it. The tracker, started at the true object pose (the teacher knows
+env overrides render it (all of that controller's world cameras are fused; T_CO_p is in
+the first one's frame, the major camera). The tracker, started at the true object pose (the teacher knows
 where they put it) and refined on that frame, gives T_CO_p; the end-effector's pose in
 the same camera, T_CE_p, comes from the measured T_BE (also stored, T_BE_p) and the (here
 exact) calibration.
@@ -50,6 +51,7 @@ def record_demo(env_dict: dict, camera: str | None = None, updates: int = 10, se
     from percept.eval.runner import _make_env
     from percept.perception.tracker import Tracker, TrackerCamera
     from percept.control.insert_one import _view_model
+    from percept.perception.hand_mask import hand_mask
 
     env = _make_env(env_dict)
     try:
@@ -59,12 +61,14 @@ def record_demo(env_dict: dict, camera: str | None = None, updates: int = 10, se
         if cam not in world:
             raise ValueError(f"demo camera {cam!r} is not a rendered world camera (rendered world cameras: {world})")
         cal = obs.calib[cam]
-        tracker = Tracker(_view_model(env.part), [TrackerCamera(cam, cal.K, cal.T_BC)])
+        # Every world camera the controller tracks with (its major camera is ``cam``).
+        tracker = Tracker(_view_model(env.part), [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in world])
         T_BO_true = env.object_pose()
         tracker.set_pose(T_BO_true)
         res = None
+        masks = {n: hand_mask(obs.calib[n].K, obs.calib[n].T_BC, obs.T_BE, obs.gripper_width) for n in world}
         for _ in range(updates):
-            res = tracker.update(obs.images)
+            res = tracker.update(obs.images, masks)
         if res is None or res.status != "ok":
             raise RuntimeError(f"the tracker lost the object on the demonstration frame ({res})")
         T_HO = inv_pose(env.receptacle_pose()) @ T_BO_true

@@ -142,6 +142,7 @@ class _Frame:
     rgb: np.ndarray | None
     depth: np.ndarray | None
     hist: ColourHistograms
+    mask: np.ndarray | None = None  # (H, W) bool: pixels known to show something else (the hand)
 
 
 @dataclass
@@ -194,10 +195,12 @@ class Tracker:
         self.T_BO = np.asarray(T_delta, float) @ self.T_BO
 
     # --- per-frame --------------------------------------------------------------------
-    def frames(self, images, fresh_histograms: bool = False) -> list[_Frame]:
+    def frames(self, images, fresh_histograms: bool = False, masks=None) -> list[_Frame]:
         """The per-camera inputs of one update from ``images`` (cameras without images are
         skipped); ``fresh_histograms``: give each its own empty colour model (for scoring
-        pose hypotheses independently)."""
+        pose hypotheses independently); ``masks``: ``{camera: (H, W) bool}`` pixels known to
+        show something other than the part (the robot's hand,
+        :func:`percept.perception.hand_mask.hand_mask`), treated as hidden."""
         out = []
         for cam in self.cameras:
             im = images.get(cam.name)
@@ -207,17 +210,18 @@ class Tracker:
             if depth is None and rgb is None:
                 continue
             hist = ColourHistograms(self.cfg.hist_bins) if fresh_histograms else self.hists[cam.name]
-            out.append(_Frame(cam, rgb, depth, hist))
+            out.append(_Frame(cam, rgb, depth, hist, None if masks is None else masks.get(cam.name)))
         if not out:
             raise ValueError(f"no images for the tracker's cameras {[c.name for c in self.cameras]}")
         return out
 
-    def update(self, images) -> TrackResult:
+    def update(self, images, masks=None) -> TrackResult:
         """Refine the pose on one set of images (``{camera name: obj with .rgb (H, W, 3)
-        uint8 and/or .depth (H, W) m}``, e.g. ``Observation.images``)."""
+        uint8 and/or .depth (H, W) m}``, e.g. ``Observation.images``); ``masks`` as in
+        :meth:`frames`."""
         if self.T_BO is None:
             raise RuntimeError("Tracker.update before set_pose")
-        frames = self.frames(images)
+        frames = self.frames(images, masks=masks)
         T_prev = self.T_BO.copy()
         T, n_d, n_r = self.refine(frames, T_prev)
         score = self.score(frames, T)
@@ -280,6 +284,8 @@ class Tracker:
             p, n, P = p[front], n[front], P[front]
             uv, _ = project_with_jacobian(P, K)
             inview = (uv[:, 0] >= 0) & (uv[:, 0] < K.width) & (uv[:, 1] >= 0) & (uv[:, 1] < K.height)
+            if f.mask is not None:  # behind the hand: not in view, not a miss
+                inview[inview] = ~gather_pixels(f.mask, uv[inview])[0]
             p, n, P, uv = p[inview], n[inview], P[inview], uv[inview]
             c.n_in_view = len(p)
             if len(p) == 0:
@@ -337,10 +343,14 @@ class Tracker:
     def _hidden(self, f: _Frame, pos: np.ndarray, z_model: np.ndarray) -> np.ndarray:
         """(L, n) samples at ``pos`` whose measured depth is well in front of the model's
         depth ``z_model`` (L,) at the line: something (the gripper) hides the part there."""
+        masked = np.zeros(pos.shape[:2], bool)
+        if f.mask is not None:
+            v, vin = gather_pixels(f.mask, pos)
+            masked = vin & v
         if f.depth is None:
-            return np.zeros(pos.shape[:2], bool)
+            return masked
         z, zin = gather_pixels(f.depth, pos)
-        return zin & (z > 0) & (z < z_model[:, None] - self.cfg.occlusion_margin_m)
+        return masked | (zin & (z > 0) & (z < z_model[:, None] - self.cfg.occlusion_margin_m))
 
     # --- Gauss-Newton terms -----------------------------------------------------------
     def _accumulate_depth(self, f: _Frame, c: _Corr, T_BO: np.ndarray, H: np.ndarray, g: np.ndarray) -> int:

@@ -83,6 +83,10 @@ class EnvConfig:
     the end-effector frame: ``T_BE <- T_BE @ make_pose(euler_xyz(rx, ry, rz), (x, y, z))``
     (Yan's eye-in-hand start: retreat along E's z, shift along E's x, then a random 6-DoF
     offset of A relative to a tilted B).
+    calib_rig: if set, the world cameras were calibrated as one rig (to each other exactly,
+    then the rig to the robot): every world camera's believed pose carries the calibration
+    error drawn for this named camera, applied in its frame, so relative poses are exact
+    (Insert-One's two tracking cameras); None: each camera's own independent error.
     table_pose: (x, y, yaw) (m, m, rad) where the object stands upright on the table at
     reset when ``scene.object_start`` is "table" (Insert-One's start: the robot has to find
     and grasp it; the end-effector waits open, 0.3 m above the table origin)."""
@@ -104,6 +108,7 @@ class EnvConfig:
     receptacle_yaw: float = 0.0
     start_offset_E: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     table_pose: tuple[float, float, float] = (0.15, -0.10, 0.0)
+    calib_rig: str | None = None
 
     def __post_init__(self) -> None:
         if self.control_hz <= 0 or self.chunk_steps < 1:
@@ -295,9 +300,18 @@ class InsertionEnv:
             T_BC = self.renderer.extrinsics(self.data, cam.name)
             if cam.mount == "world":
                 out[cam.name] = CameraCalib(K, "world", T_BC=T_BC @ noise)
+                if cam.name == self.cfg.calib_rig:
+                    rig_error = T_BC @ noise @ inv_pose(T_BC)  # believed <- true, world frame
             else:
                 T_EC = inv_pose(self.ee.pose()) @ T_BC
                 out[cam.name] = CameraCalib(K, "hand", T_EC=T_EC @ noise)
+        if self.cfg.calib_rig is not None:
+            if self.cfg.calib_rig not in out or out[self.cfg.calib_rig].mount != "world":
+                raise ValueError(f"calib_rig {self.cfg.calib_rig!r} must name a world camera of the scene "
+                                 f"(world cameras: {[n for n, c in out.items() if c.mount == 'world']})")
+            for name, cal in out.items():
+                if cal.mount == "world":
+                    cal.T_BC = rig_error @ self.renderer.extrinsics(self.data, name)
         return out
 
     def _object_contacts(self, other: np.ndarray, exclude: bool = False) -> np.ndarray:

@@ -40,8 +40,9 @@ import numpy as np
 from percept.geometry.so3 import mat_to_quat, quat_to_mat
 from percept.sim.observation import ImpedanceParams  # noqa: F401  (defined beside Command; re-exported)
 
-FINGER_PAD_HALF = (0.010, 0.004, 0.012)  # x, y (thickness), z half extents of a pad, m
-FINGER_REACH = 0.055  # max opening of each finger from the centre, m
+from percept.sim.hand import (FINGER_LINK_HALF_Z, FINGER_LINK_Z, FINGER_PAD_HALF, FINGER_REACH, FLANGE_HALF_Z,
+                              FLANGE_RADIUS, FLANGE_Z, PALM_HALF, PALM_Z)
+
 HAND_MASS = 0.6  # kg, palm + fingers; compensated by gravcomp
 # Pads: rubber-soft normal (solref 5 ms) but an impedance of 0.99-0.995, so that the
 # friction that holds the part creeps < 0.04 mm/s under a 30 N press (0.9-0.95: 0.2 mm/s).
@@ -83,10 +84,10 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
     hand = ee.add_body(name="hand", gravcomp=1.0)
     hand.add_site(name="ft_site", pos=[0, 0, 0.06], size=[0.005, 0, 0])
     palm_geom = dict(contype=1, conaffinity=1, group=2, rgba=[0.2, 0.2, 0.22, 1], margin=0)
-    hand.add_geom(name="palm", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, FINGER_REACH + 0.012, 0.012],
-                  pos=[0, 0, 0.048], mass=0.4, **palm_geom)
-    hand.add_geom(name="flange", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.03, 0.01],
-                  pos=[0, 0, 0.07], mass=0.1, **palm_geom)
+    hand.add_geom(name="palm", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(PALM_HALF),
+                  pos=[0, 0, PALM_Z], mass=0.4, **palm_geom)
+    hand.add_geom(name="flange", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[FLANGE_RADIUS, FLANGE_HALF_Z],
+                  pos=[0, 0, FLANGE_Z], mass=0.1, **palm_geom)
     hx, hy, hz = FINGER_PAD_HALF
     for side, sign in (("left", 1.0), ("right", -1.0)):
         f = hand.add_body(name=f"finger_{side}", gravcomp=1.0)
@@ -96,8 +97,8 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
         f.add_geom(name=f"pad_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
                    pos=[0, sign * hy, 0], mass=0.04, friction=[1.2, 0.02, 0.001], condim=4, solref=[0.005, 1.0], solimp=list(PAD_SOLIMP), priority=1,
                    contype=1, conaffinity=1, group=2, rgba=[0.15, 0.15, 0.15, 1], margin=0)
-        f.add_geom(name=f"link_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.012],
-                   pos=[0, sign * hy, 0.024], mass=0.01, contype=0, conaffinity=0, group=2,
+        f.add_geom(name=f"link_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, FINGER_LINK_HALF_Z],
+                   pos=[0, sign * hy, FINGER_LINK_Z], mass=0.01, contype=0, conaffinity=0, group=2,
                    rgba=[0.25, 0.25, 0.27, 1])
     # Fingers coupled as by a real gripper's mechanism (rack and pinion): one tendon is the
     # opening width q_l + q_r, driven by one force-limited servo; a joint equality keeps

@@ -70,3 +70,19 @@ def test_pick_goes_over_the_part_open_closes_on_it_then_lifts():
 def test_grasp_config_rejects_non_positive_values():
     with pytest.raises(ValueError, match="GraspConfig"):
         GraspConfig(close_s=0.0)
+
+
+def test_only_a_symmetric_part_has_its_yaw_folded_onto_the_demo():
+    from percept.control.insert_one_grasp import nearest_equivalent
+
+    T_ref = make_pose(rot_z(0.2), [0.0, 0.0, 0.3])
+    T = make_pose(rot_z(0.2 + np.deg2rad(100.0)), [0.01, 0.02, 0.3])
+    # round: any yaw is the same part, the nearest (within the 5 deg sampling) is taken
+    assert abs(_yaw(nearest_equivalent(T, T_ref, 0)) - np.degrees(0.2)) <= 2.5 + 1e-9
+    # four-fold: 100 deg folds to 10 deg, never to 0
+    assert _yaw(nearest_equivalent(T, T_ref, 4)) == pytest.approx(np.degrees(0.2) + 10.0)
+    # polarised: a 100 deg error stays a 100 deg error
+    np.testing.assert_allclose(nearest_equivalent(T, T_ref, 1), T)
+    # the position is never touched
+    for sym in (0, 1, 4):
+        np.testing.assert_allclose(nearest_equivalent(T, T_ref, sym)[:3, 3], T[:3, 3])
