@@ -10,7 +10,10 @@ two fixed world cameras 0.3 m away (``percept.perception.tracker_testing``):
   and finally rises and tilts (0.5 mm and 0.3 deg per frame): 25 mm, 36 deg, 12 mm and
   7 deg over 60 frames;
 * ``in_hand``: the same path with the gripper holding the part at its grasp pose (it hides
-  about half of the part's pixels), started from ground truth perturbed by 3 mm / 3 deg.
+  about half of the part's pixels), started from ground truth perturbed by 3 mm / 3 deg;
+  also with the self-filter (``+self_filter``: the hand's pixels masked out from its CAD
+  and the measured end-effector pose, :mod:`percept.perception.hand_mask`), as the
+  Insert-One controllers track.
 
 Each sequence runs with depth + region and with depth only, with both cameras and with
 the first alone. Frames are rendered once beforehand; only the tracker is timed: wall ms
@@ -30,6 +33,7 @@ import numpy as np
 
 from percept.geometry.se3 import make_pose, pose_error
 from percept.geometry.so3 import rot_x, rot_z
+from percept.perception.hand_mask import hand_mask
 from percept.perception.tracker import Tracker, TrackerConfig
 from percept.perception.tracker_init import initialise_on_table
 from percept.perception.tracker_model import build_view_model, concat_meshes
@@ -63,7 +67,8 @@ def render(env, poses: list[np.ndarray], in_hand: bool) -> list[tuple]:
     return frames
 
 
-def run(model, frames, cams, cfg: TrackerConfig, start: str, rng: np.random.Generator) -> dict:
+def run(model, frames, cams, cfg: TrackerConfig, start: str, rng: np.random.Generator,
+        self_filter: bool = False) -> dict:
     tr = Tracker(model, cams, cfg)
     obs0, T0 = frames[0]
     out: dict = {}
@@ -83,7 +88,10 @@ def run(model, frames, cams, cfg: TrackerConfig, start: str, rng: np.random.Gene
     errs, wall, cpu, lost = [], [], [], 0
     for obs, T_true in frames:
         t0, c0 = time.perf_counter(), time.process_time()
-        res = tr.update(obs.images)
+        masks = None
+        if self_filter:  # the hand's pixels from its CAD and the measured pose, inside the timing
+            masks = {c.name: hand_mask(c.K, c.T_BC, obs.T_BE, obs.gripper_width) for c in cams}
+        res = tr.update(obs.images, masks)
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         lost += res.status == "lost"
@@ -122,6 +130,10 @@ def main(argv: list[str] | None = None) -> dict:
                 print(f"[tracker] {key}", file=sys.stderr, flush=True)
                 result["runs"][key] = run(model, frames, cams, cfg, "init" if seq == "table" else "perturbed",
                                           np.random.default_rng(args.seed))
+                if in_hand and mode == "depth+region":  # the controllers' setting: the hand masked out
+                    print(f"[tracker] {key}+self_filter", file=sys.stderr, flush=True)
+                    result["runs"][key + "+self_filter"] = run(model, frames, cams, cfg, "perturbed",
+                                                               np.random.default_rng(args.seed), self_filter=True)
     env.close()
     print(json.dumps(result))
     return result

@@ -22,7 +22,7 @@ cells:
   - task: [round_peg_round_hole, square_peg_square_hole, round_peg_square_hole]
     controller: [oracle, direct]
     perturb: [none, calib_noise_small, calib_noise]
-  - {task: amp15, controller: insert_one, perturb: calib_noise_small, episodes: 3}
+  - {task: amp15, controller: insert_one, perturb: calib_noise_small+table_start, episodes: 2}   # the seed's setting: pick from the table
   - {task: ring_hvs, controller: hybrid_vs, perturb: hvs_start, episodes: 3}
   - {task: dlr_round_moving_start, controller: dlr_pf, perturb: moving_hole, episodes: 2}
   - {task: dsub_a1, controller: ea_ctfvs, perturb: alignment_15cm+distractors, episodes: 2}

@@ -278,7 +278,7 @@ class InsertOneBase:
             return Action(cmd, phase, done)
         remaining = float(self.up @ (obs.T_BE[:3, 3] - self._goal[:3, 3]))
         T, phase, done = self.script.step(obs, self._goal, self.up, remaining)
-        return Action(Command(T, 0.0), phase, done)
+        return Action(Command(T, 0.0, images=False), phase, done)  # the push does not look
 
 
 @register_controller("insert_one")

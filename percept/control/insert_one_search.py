@@ -156,7 +156,8 @@ class ImpedanceSearch:
 
     def command(self, T: np.ndarray) -> Command:
         """The set-point with the search stiffness (damping: 2 sqrt(K), eq. 11)."""
-        return Command(T, 0.0, stiffness_t=np.full(3, self.cfg.K_t), stiffness_r=self.cfg.K_r)
+        return Command(T, 0.0, stiffness_t=np.full(3, self.cfg.K_t), stiffness_r=self.cfg.K_r,
+                       images=False)  # force-guided from here: the cameras are not read
 
     def _advance_pattern(self) -> bool:
         """Move the lateral set-point ``speed * dt`` along the path; False at its end."""

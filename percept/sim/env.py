@@ -235,7 +235,7 @@ class InsertionEnv:
         gains = cmd.gains(*self.ee.configured_gains()) if cmd.sets_gains else None
         self._advance(self._target, T, float(cmd.gripper), self.n_steps, cmd.force, cmd.torque, gains)
         self._target, self._gripper = T, float(cmd.gripper)
-        return self.observe()
+        return self.observe(images=bool(cmd.images))
 
     def _advance(self, T0: np.ndarray, T1: np.ndarray, gripper: float, n_steps: int,
                  force: np.ndarray | None = None, torque: np.ndarray | None = None,
@@ -351,9 +351,11 @@ class InsertionEnv:
     def receptacle_pose(self) -> np.ndarray:
         return make_pose(quat_to_mat(self.data.mocap_quat[self.rec_mocap]), self.data.mocap_pos[self.rec_mocap].copy())
 
-    def observe(self) -> Observation:
+    def observe(self, images: bool = True) -> Observation:
+        """The robot's measurements now; ``images=False``: without rendering the cameras."""
+        cams = self.cfg.obs_cameras if images else {}
         images = {}
-        for cam, mode in self.cfg.obs_cameras.items():
+        for cam, mode in cams.items():
             f = self.renderer.render(self.data, cam, rgb=mode in ("rgb", "rgbd"), depth=mode in ("depth", "rgbd"))
             noise = self.cfg.depth_noise if self.cfg.depth_noise is not None else self.renderer.cameras[cam].depth_noise()
             depth = None if f.depth is None else noise.apply(f.depth, self.rng)

@@ -117,6 +117,9 @@ class Command:
       DLR path's push against the hole contour) or one sample of an oscillation.
     torque: (3,) torque overlay (Nm, world frame) about the TCP, added to
       ``tau = K_r log(R_d R^T) - D_r omega``.
+    images: False when the controller will not look at the cameras in the next
+      Observation (e.g. a force-guided search): it then comes with ``images == {}``, which
+      only saves the simulator's rendering (a real cell's cameras would stream anyway).
 
     Shapes and finiteness are checked on construction; errors name the field."""
 
@@ -128,6 +131,7 @@ class Command:
     damping_r: float | np.ndarray | None = None
     force: np.ndarray | None = None
     torque: np.ndarray | None = None
+    images: bool = True
 
     def __post_init__(self) -> None:
         T = np.asarray(self.T_BE, dtype=float)

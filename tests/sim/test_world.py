@@ -245,3 +245,15 @@ def test_sinusoidal_force_overlay_moves_the_hand_by_F_over_K():
         xs.append(obs.T_BE[0, 3] - target[0, 3])
     assert max(np.abs(xs)) == pytest.approx(3.0 / 500.0, rel=0.15)
     assert max(xs) > 0 > min(xs)
+
+
+def test_a_command_can_skip_the_next_frames_rendering():
+    env = _env(obs_cameras={"front": "rgbd"})
+    try:
+        obs = env.reset(0)
+        assert "front" in obs.images
+        blind = env.step(Command(obs.T_BE, 0.0, images=False))
+        assert blind.images == {} and blind.T_BE.shape == (4, 4)  # the robot's own readings still come
+        assert "front" in env.step(Command(obs.T_BE, 0.0)).images
+    finally:
+        env.close()
