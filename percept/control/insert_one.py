@@ -19,7 +19,9 @@ grasp requires. With the part already in the hand, the alignment starts at once.
 
 What it uses (all in the Observation or known before the episode): the images of the world
 camera(s) its env overrides render, their believed calibration, the measured T_BE and
-wrench, the part's mesh (the tracker's model), the hole axis of ``T_BH_prior`` and the
+wrench, the part's mesh (the tracker's model), the hole axis the demonstration showed
+(:meth:`~percept.control.insert_one_align.Demo.insertion_axis`: in the robot's own frame,
+so a wrong T_BC does not tilt the push; ``T_BH_prior`` is not used) and the
 demonstration file (whose in-hand pose and end-effector pose give the tracker's first
 guess, :meth:`~percept.control.insert_one_align.Demo.predicted_T_CO`, refined on the first frame) (:class:`~percept.control.insert_one_align.Demo`). No ground truth.
 
@@ -143,7 +145,7 @@ class InsertOneBase:
         cams = [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in names]
         self.tracker = Tracker(self.model, cams, TrackerConfig.from_dict(dict(self.cfg.tracker)))
         self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
-        self.up = obs.T_BH_prior[:3, 2] / np.linalg.norm(obs.T_BH_prior[:3, 2])
+        self.up = self.demo.insertion_axis()
         self._trace = {"e_c": [], "e_c_trans_mm": []}
         self._T_BE_prev = obs.T_BE.copy()
         self.held = True

@@ -94,6 +94,15 @@ class Demo:
         return cls(d["part"], d["camera"], np.array(d["T_CO_p"], float), np.array(d["T_CE_p"], float),
                    float(d["clearance_m"]), np.array(d["T_BE_p"], float), float(d.get("score", 1.0)))
 
+    def insertion_axis(self) -> np.ndarray:
+        """(3,) unit vector, world: the direction the part goes *out* of the receptacle, as the
+        demonstration held it (its z axis, R_BE_p R_EO_p e_z). The demonstrator held the part
+        in line with the opening, and the robot measured its own T_BE_p, so this needs no
+        camera calibration: with T_BC wrong by 8 deg, a hole axis located through the camera
+        would tilt a 10 mm push by 1.4 mm."""
+        a = self.T_BE_p[:3, :3] @ self.T_EO_p[:3, 2]
+        return a / np.linalg.norm(a)
+
     def predicted_T_CO(self, T_BE: np.ndarray) -> np.ndarray:
         """Where the object should appear in the camera with the end-effector at ``T_BE``
         (measured, world) if it sits in the hand as demonstrated: T_CE_p (T_BE_p^-1 T_BE)

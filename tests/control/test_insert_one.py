@@ -218,3 +218,22 @@ def test_a_part_out_of_every_camera_fails_at_the_start_with_its_reason():
     assert rec["success"] is False
     assert rec["failure"].startswith("controller raised: TrackLost: the part was not found on the table")
     assert rec["control_steps"] == 0
+
+
+def test_the_push_axis_comes_from_the_demonstration_not_the_camera():
+    """The part's axis as demonstrated (robot kinematics at the demo), whatever the camera."""
+    from percept.control.insert_one_align import Demo
+
+    rng = np.random.default_rng(3)
+    T_BC = make_pose(so3_exp(np.array([2.2, 0.0, 0.0])), [0.45, 0.0, 0.3])
+    tilt = so3_exp(np.array([0.05, -0.03, 0.4]))  # the hole (and the part held in it) tilted
+    T_BE_p = make_pose(tilt, [0.0, 0.0, 0.05])
+    T_EO = make_pose(so3_exp(rng.normal(0, 0.05, 3)), [0.0, 0.0, -0.026])
+    T_BO = T_BE_p @ T_EO
+    demo = Demo("p", "front", inv_pose(T_BC) @ T_BO, inv_pose(T_BC) @ T_BE_p, 0.01, T_BE_p)
+    np.testing.assert_allclose(demo.insertion_axis(), T_BO[:3, 2], atol=1e-12)
+    # another camera pose stores other T_CO_p / T_CE_p, the same axis
+    T_BC2 = T_BC @ make_pose(so3_exp(np.array([0.1, 0.1, 0.1])), [0.01, 0.0, 0.0])
+    demo2 = Demo("p", "front", inv_pose(T_BC2) @ T_BO, inv_pose(T_BC2) @ T_BE_p, 0.01, T_BE_p)
+    np.testing.assert_allclose(demo2.insertion_axis(), T_BO[:3, 2], atol=1e-12)
+    assert abs(demo.insertion_axis() @ np.array([0.0, 0.0, 1.0])) < 1 - 1e-4  # not just world z
