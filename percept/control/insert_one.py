@@ -196,7 +196,12 @@ class InsertOneBase:
         if self.cfg.self_filter:
             from percept.perception.hand_mask import hand_mask
 
-            masks = {c.name: hand_mask(c.K, c.T_BC, obs.T_BE, obs.gripper_width) for c in self.tracker.cameras}
+            # The hand where the cameras see it: placed by the robot's own motion since the
+            # demo (T_CE_p T_BE_p^-1 T_BE, as the seed tracks the hand's CAD), then put in the
+            # believed frame the tracker's cameras share; through the believed T_BC alone, an
+            # 8 deg calibration error would mask the wrong pixels.
+            T_BE_seen = self.T_BC @ self.demo.predicted_T_CE(obs.T_BE)
+            masks = {c.name: hand_mask(c.K, c.T_BC, T_BE_seen, obs.gripper_width) for c in self.tracker.cameras}
         r = self.tracker.update(obs.images, masks)
         if r.status != "ok":
             raise TrackLost(f"tracker lost the object at t = {obs.t:.2f} s in phase {self.phase!r} "

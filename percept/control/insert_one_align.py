@@ -103,12 +103,18 @@ class Demo:
         a = self.T_BE_p[:3, :3] @ self.T_EO_p[:3, 2]
         return a / np.linalg.norm(a)
 
+    def predicted_T_CE(self, T_BE: np.ndarray) -> np.ndarray:
+        """Where the end-effector at ``T_BE`` (measured, world) appears in the demo's camera:
+        T_CE_p T_BE_p^-1 T_BE, from the robot's own motion since the demo (the camera and
+        the base have not moved), never from the believed calibration."""
+        return self.T_CE_p @ inv_pose(self.T_BE_p) @ T_BE
+
     def predicted_T_CO(self, T_BE: np.ndarray) -> np.ndarray:
         """Where the object should appear in the camera with the end-effector at ``T_BE``
         (measured, world) if it sits in the hand as demonstrated: T_CE_p (T_BE_p^-1 T_BE)
         T_EO_p. Uses only the robot's own motion since the demo, never the calibration:
         the camera and the robot base have not moved, however wrong the belief about T_BC."""
-        return self.T_CE_p @ inv_pose(self.T_BE_p) @ T_BE @ self.T_EO_p
+        return self.predicted_T_CE(T_BE) @ self.T_EO_p
 
 
 def load_demo(path: str | Path, part: str) -> Demo:
