@@ -16,3 +16,7 @@ env:
     part: ring_connector
     receptacle_pos: [0.0, 0.0, 0.06]
     cameras: [{preset: yan_gocator, scale: 0.1}]
+    # 4x multisampling: each pixel integrates its area, as a real sensor's does (point-sampled
+    # edges jump with the pixel grid; at 0.6 mm per pixel that alone moved the groove rotation
+    # by 0.1-0.7 deg). Measured by the sweeps in benchmarks/hybrid_vs.py (mode sweep).
+    offsamples: 4

@@ -19,7 +19,8 @@ controller's own segmenter at reset, so the threshold variant compares like with
 
 Camera alignment stage (one iteration = one "step" of the seed's Figs. 10 and 15): measure
 the features on the current frame, form the error of the law, stop if every component is
-below ``eps_mm`` / ``eps_deg`` (or after ``max_iterations``), else command the camera motion
+below ``eps_mm`` / ``eps_tilt_deg`` / ``eps_deg`` (or after ``max_iterations``: see
+``insert_tol_mm``), else command the camera motion
 ``gain * error`` (:func:`percept.control.hybrid_vs_law.camera_motion`, pivot ``pivot``) from the
 measured T_BE, move there (``v_move`` / ``w_move``), wait ``settle_s`` and measure again.
 
@@ -33,9 +34,12 @@ harness records the episode as failed with that reason.
 
 Trace (one entry per alignment iteration, believed, from the features): ``e_x_mm``,
 ``e_y_mm``, ``e_z_mm``, ``e_rx_deg``, ``e_ry_deg``, ``e_rz_deg``, ``e_pos_mm`` (norm of the
-three), ``e_rot_deg`` (largest of the three), ``grooves_matched``; ``feature_ms`` per
+three), ``e_rot_deg`` (largest of the three), ``grooves_matched``, ``rz_refined`` (1: the
+rotation came from the image registration, ``rz_refine_deg``); ``feature_ms`` per
 measurement; ``converged_step`` once (the iteration at which all errors were below the
-thresholds; absent if never).
+thresholds; absent if never); ``converged`` once at the end of the alignment (1, or 0: the
+cap was reached; then the episode inserted only within ``insert_tol_mm`` / ``insert_tol_deg``,
+else it failed with ``controller raised: NotConverged: ...``).
 """
 from __future__ import annotations
 
@@ -59,11 +63,24 @@ class HybridVSConfig:
     segmenter: "unet" or "threshold". law: "hybrid" (eq. 8) or "pbvs" (eq. 9). camera: the
     eye-in-hand camera's name. k1, k2: eq. 8 gains (image, Cartesian); ka, kb: eq. 9 gains
     (translation, rotation). pivot: "camera" (rotate about the camera centre) or "ring" (about
-    the measured ring centre). eps_mm, eps_deg: convergence thresholds on every component of
-    the error. max_iterations: alignment iterations before the insertion starts anyway.
-    settle_s: wait after the set-point arrived (s). v_move, w_move: alignment speed limits
+    the measured ring centre). eps_mm, eps_deg, eps_tilt_deg: convergence thresholds on
+    every translation component, on the rotation about z and on the two tilts of the error
+    (the tilts' own, tighter: a tilt of the camera is read as a shift of the ring too, and
+    181 mm in front of the camera 0.015 deg is 0.05 mm, while the plane normal is measured to
+    ~0.01 deg). max_iterations: alignment iterations at most. insert_tol_mm, insert_tol_deg:
+    an episode not converged after ``max_iterations`` still inserts if every believed
+    component is within these (well inside the ring's capture range, 0.5 mm / 2 deg; the trace
+    records ``converged`` 0), else it stops with :class:`NotConverged`.
+    settle_s: wait after the set-point arrived (s). depth_frames: the depth images of the last
+    this many control periods standing still (from settle_s / 2 on) are averaged for the
+    plane (the wait is extended to cover them); an addition to the seed: one frame's 0.2 mm depth noise tilts
+    the fitted plane by ~0.03 deg, i.e. 0.08 mm at the ring. v_move, w_move: alignment speed limits
     (m/s, rad/s); v_transfer: speed of the D2 / D1 - d moves (m/s). d: the last insertion
     distance (m; the seed: 3 mm), None = the demo's. threads: torch threads of the U-Net.
+    rz_refine_deg: hybrid law only, an addition to the seed: once the matched groove rotation
+    is within this (deg), it is refined by registering the ring area of the grey desired image
+    onto the current one (:func:`~percept.perception.ring_features.refine_rotation`); 0 = the
+    seed's groove angles only.
     feature: :class:`~percept.perception.ring_features.FeatureConfig` overrides. insert: the
     final descent and press (its approach_clearance is replaced by d - insertion depth)."""
 
@@ -80,14 +97,19 @@ class HybridVSConfig:
     kb: float = 0.6
     pivot: str = "camera"
     eps_mm: float = 0.05
-    eps_deg: float = 0.1
+    eps_deg: float = 0.05
+    eps_tilt_deg: float = 0.015
     max_iterations: int = 20
+    insert_tol_mm: float = 0.3
+    insert_tol_deg: float = 1.0
     settle_s: float = 0.3
+    depth_frames: int = 8
     v_move: float = 0.03
     w_move: float = 0.3
     v_transfer: float = 0.05
     d: float | None = None
     threads: int | None = 1
+    rz_refine_deg: float = 2.0
     feature: dict = field(default_factory=dict)
     insert: ScriptConfig = field(default_factory=ScriptConfig)
 
@@ -100,8 +122,14 @@ class HybridVSConfig:
             raise ValueError(f"pivot must be 'camera' or 'ring', got {self.pivot!r}")
         if not all(0 < g <= 1 for g in (self.k1, self.k2, self.ka, self.kb)):
             raise ValueError("gains k1, k2, ka, kb must be in (0, 1]")
-        if self.max_iterations < 1 or self.eps_mm <= 0 or self.eps_deg <= 0:
-            raise ValueError("need max_iterations >= 1, eps_mm > 0, eps_deg > 0")
+        if self.depth_frames < 1:
+            raise ValueError("depth_frames must be >= 1")
+        if self.max_iterations < 1 or min(self.eps_mm, self.eps_deg, self.eps_tilt_deg) <= 0:
+            raise ValueError("need max_iterations >= 1, eps_mm > 0, eps_deg > 0, eps_tilt_deg > 0")
+
+
+class NotConverged(RuntimeError):
+    """The alignment did not converge within its iterations and is too far off to insert."""
 
 
 @dataclass
@@ -180,12 +208,18 @@ class HybridVSBase:
                 return np.array([(u + 0.5 - K.cx) * z / K.fx, (v + 0.5 - K.cy) * z / K.fy, z])
         raise NoRing(f"no depth at the ring centre pixel ({u}, {v})")
 
-    def error(self, f, depth: np.ndarray, K) -> tuple[np.ndarray, int]:
-        """The law's error (6,) of features ``f`` against the desired ones, and grooves matched."""
-        from percept.perception.ring_features import groove_points_3d, match_grooves
+    def error(self, f, depth: np.ndarray, K, rgb: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        """The law's error (6,) of features ``f`` against the desired ones, and grooves matched
+        (the hybrid law's rotation refined on ``rgb`` near convergence, ``rz_refine_deg``)."""
+        from percept.perception.ring_features import groove_points_3d, match_grooves, refine_rotation
 
         if self.cfg.law == "hybrid":
             dz, n = match_grooves(f.groove_angles, self.des_f.groove_angles)
+            self.refined = False
+            if rgb is not None and abs(dz) < np.deg2rad(self.cfg.rz_refine_deg):
+                r = refine_rotation(_grey(rgb), self.des_grey, f, self.des_f, K, dz)
+                if r is not None:
+                    dz, self.refined = r, True
             return hybrid_error(f, self.des_f, K, dz), n
         a_cur, _ = groove_points_3d(f, K)
         dz, n = match_grooves(a_cur, self.des_grooves_3d)
@@ -214,13 +248,15 @@ class HybridVSBase:
         self.rng = np.random.default_rng(0)
         self.des_f = self.features(self.desired.rgb, self.desired.depth, self.K, self.rng)
         self.des_grooves_3d, _ = groove_points_3d(self.des_f, self.K)
+        self.des_grey = _grey(self.desired.rgb)
         self.des_P = self.centre_point(self.desired.depth, self.des_f.centre_uv, self.K)
         self._trace = {k: [] for k in ("e_x_mm", "e_y_mm", "e_z_mm", "e_rx_deg", "e_ry_deg", "e_rz_deg",
-                                       "e_pos_mm", "e_rot_deg", "grooves_matched", "feature_ms")}
+                                       "e_pos_mm", "e_rot_deg", "grooves_matched", "rz_refined", "feature_ms")}
         self.iteration = 0
         self.setpoint = obs.T_BE.copy()
         self.reference = self.setpoint.copy()
         self._reached_at: float | None = None
+        self._depths: list[np.ndarray] = []
         self.phase = "align"
         self.script: ScriptedInsertion | None = None
         self._measure(obs)
@@ -231,9 +267,12 @@ class HybridVSBase:
     def _measure(self, obs: Observation) -> None:
         """One alignment iteration: features, error, then the next reference or the insertion."""
         im = obs.images[self.cfg.camera]
+        depth = mean_depth(self._depths) if self._depths else im.depth
+        self._depths = []
         t0 = time.perf_counter()
-        f = self.features(im.rgb, im.depth, self.K, self.rng)
-        e, n = self.error(f, im.depth, self.K)
+        f = self.features(im.rgb, depth, self.K, self.rng)
+        self.refined = False
+        e, n = self.error(f, depth, self.K, im.rgb)
         self._trace["feature_ms"].append(1e3 * (time.perf_counter() - t0))
         for key, v in zip(("e_x_mm", "e_y_mm", "e_z_mm"), 1e3 * e[:3]):
             self._trace[key].append(float(v))
@@ -242,10 +281,23 @@ class HybridVSBase:
         self._trace["e_pos_mm"].append(float(1e3 * np.linalg.norm(e[:3])))
         self._trace["e_rot_deg"].append(float(np.rad2deg(np.abs(e[3:]).max())))
         self._trace["grooves_matched"].append(float(n))
-        converged = bool(np.all(np.abs(e[:3]) < 1e-3 * self.cfg.eps_mm) and np.all(np.abs(e[3:]) < np.deg2rad(self.cfg.eps_deg)))
+        self._trace["rz_refined"].append(float(self.refined))
+        eps = np.r_[[1e-3 * self.cfg.eps_mm] * 3, np.deg2rad([self.cfg.eps_tilt_deg] * 2 + [self.cfg.eps_deg])]
+        converged = bool(np.all(np.abs(e) < eps))
         if converged and "converged_step" not in self._trace:
             self._trace["converged_step"] = [float(self.iteration)]
         if converged or self.iteration >= self.cfg.max_iterations:
+            if not converged:
+                tol = np.r_[[1e-3 * self.cfg.insert_tol_mm] * 3, [np.deg2rad(self.cfg.insert_tol_deg)] * 3]
+                if not np.all(np.abs(e) < tol):
+                    self._trace["converged"] = [0.0]
+                    self.phase = "not_converged"
+                    raise NotConverged(
+                        f"not converged after {self.iteration} iterations: believed error "
+                        f"{1e3 * np.linalg.norm(e[:3]):.2f} mm, {np.rad2deg(np.abs(e[3:]).max()):.2f} deg "
+                        f"(rz {np.rad2deg(e[5]):.2f} deg, {n} grooves matched) > insertion tolerance "
+                        f"{self.cfg.insert_tol_mm} mm / {self.cfg.insert_tol_deg} deg")
+            self._trace["converged"] = [float(converged)]
             self._start_insertion(obs)
             return
         pivot = f.P_C if self.cfg.pivot == "ring" else None
@@ -269,7 +321,9 @@ class HybridVSBase:
             dist, ang = pose_error(self.setpoint, self.reference)
             if dist < 1e-9 and ang < 1e-9:
                 self._reached_at = obs.t if self._reached_at is None else self._reached_at
-                if obs.t - self._reached_at >= c.settle_s:
+                if obs.t - self._reached_at >= 0.5 * c.settle_s - 1e-9:  # the hand at rest
+                    self._depths = (self._depths + [obs.images[c.camera].depth])[-c.depth_frames:]
+                if obs.t - self._reached_at >= c.settle_s - 1e-9 and len(self._depths) >= c.depth_frames:
                     self._measure(obs)
             if self.phase == "align":
                 return Action(Command(self.setpoint, 0.0), "align", False)
@@ -289,6 +343,20 @@ class HybridVSBase:
         remaining = float(self.up @ (obs.T_BE[:3, 3] - self.goal[:3, 3]))
         T, phase, done = self.script.step(obs, self.goal, self.up, remaining)
         return Action(Command(T, 0.0), phase, done)
+
+
+def mean_depth(frames: list[np.ndarray]) -> np.ndarray:
+    """(H, W) per-pixel mean of depth images (m) over the frames with a return (> 0); 0 where
+    none has one."""
+    D = np.stack([np.asarray(f, np.float64) for f in frames])
+    ok = D > 0
+    n = ok.sum(axis=0)
+    return np.where(n > 0, np.where(ok, D, 0.0).sum(axis=0) / np.maximum(n, 1), 0.0)
+
+
+def _grey(rgb: np.ndarray) -> np.ndarray:
+    """(H, W) float32 mean of the colour channels (0-255)."""
+    return np.asarray(rgb, np.float32).mean(axis=2)
 
 
 @register_controller("hybrid_vs")

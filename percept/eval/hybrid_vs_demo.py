@@ -8,7 +8,8 @@ to use it): the task's env starts A at its capture pose (``approach_height`` = D
 configured, with no perturbation); the true seated end-effector pose ``T_BE_seat`` = T_BH
 T_HO_seated T_OE (the object as actually held) and the measured T_BE give the offsets actually
 realised, ``inv(T_BE) T_BE_seat`` = translation (-D2, 0, -D1) (its residual rotation is stored).
-One RGB-D frame of the hand camera is the desired image.
+One RGB frame of the hand camera and the mean of ``frames`` depth frames standing still
+(an addition to the seed, see ``capture``) are the desired image.
 
 Written: ``<out>.json`` (part, camera, D1, D2, d, the offset, the U-Net features of the desired
 image for reference, and ground-truth T_HE / T_HC of the capture for metrics) and ``<out>.npz``
@@ -17,7 +18,7 @@ image for reference, and ground-truth T_HE / T_HC of the capture for metrics) an
     python -m percept.eval.hybrid_vs_demo task=ring_hvs out=demos/hybrid_vs/ring_connector.json
 
 Keys: task (default ring_hvs), out (default demos/hybrid_vs/<part>.json), d (m, default
-0.003), seed (env reset seed, default 0), checkpoint (the U-Net whose features are stored for
+0.003), seed (env reset seed, default 0), frames (depth frames averaged, default 16), checkpoint (the U-Net whose features are stored for
 reference; default checkpoints/unet_ring.pt).
 """
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 from percept.geometry.se3 import inv_pose
 from percept.geometry.so3 import rotation_angle
 
-_KEYS = ("task", "out", "d", "seed", "checkpoint")
+_KEYS = ("task", "out", "d", "seed", "checkpoint", "frames")
 
 
 def capture_env_dict(task: str) -> dict:
@@ -47,13 +48,21 @@ def capture_env_dict(task: str) -> dict:
 
 
 def capture(env_dict: dict, camera: str = "hand", d: float = 0.003, seed: int = 0,
-            checkpoint: str | None = "checkpoints/unet_ring.pt") -> tuple[dict, dict]:
-    """(json dict, npz arrays) of the desired image of ``env_dict`` (see the module text)."""
+            checkpoint: str | None = "checkpoints/unet_ring.pt", frames: int = 16) -> tuple[dict, dict]:
+    """(json dict, npz arrays) of the desired image of ``env_dict`` (see the module text); the
+    stored depth is the per-pixel mean of ``frames`` depth images standing still (the sensor's
+    noise would otherwise bias every episode's plane the same way, by ~0.03 deg)."""
+    from percept.control.hybrid_vs import mean_depth
     from percept.eval.runner import _make_env
+    from percept.sim.observation import Command
 
     env = _make_env(env_dict)
     try:
         obs = env.reset(seed)
+        T_BE0, depths = obs.T_BE.copy(), [obs.images[camera].depth]
+        for _ in range(frames - 1):  # standing still; the last frame's pose is the capture's
+            obs = env.step(Command(T_BE0, 0.0))
+            depths.append(obs.images[camera].depth)
         im, cal = obs.images[camera], obs.calib[camera]
         if cal.mount != "hand" or im.rgb is None or im.depth is None:
             raise ValueError(f"camera {camera!r} must be an eye-in-hand rgbd camera")
@@ -71,14 +80,16 @@ def capture(env_dict: dict, camera: str = "hand", d: float = 0.003, seed: int = 
                           "T_HC": (inv_pose(T_BH) @ env.true_camera_pose(camera)).tolist()},
                 "image_size": [int(im.rgb.shape[0]), int(im.rgb.shape[1])]}
         K = cal.K
-        arrays = {"rgb": im.rgb, "depth": im.depth.astype(np.float32), "T_EC": cal.T_EC,
+        depth = mean_depth(depths).astype(np.float32)
+        meta["depth_frames"] = int(frames)
+        arrays = {"rgb": im.rgb, "depth": depth, "T_EC": cal.T_EC,
                   "K": np.array([K.fx, K.fy, K.cx, K.cy, K.width, K.height], float)}
         if checkpoint:
             from percept.perception.learned import RingSegmenter
             from percept.perception.ring_features import ring_features
 
             seg = RingSegmenter(checkpoint, camera_preset=preset, threads=1)
-            meta["features_unet"] = ring_features(seg(im.rgb).probability, im.depth, K).as_dict()
+            meta["features_unet"] = ring_features(seg(im.rgb).probability, depth, K).as_dict()
         return meta, arrays
     finally:
         env.close()
@@ -92,7 +103,8 @@ def main(argv: list[str] | None = None) -> dict:
                          f"checkpoint=checkpoints/unet_ring.pt]; unknown keys: {unknown}")
     env = capture_env_dict(args.get("task", "ring_hvs"))
     meta, arrays = capture(env, d=float(args.get("d", 0.003)), seed=int(args.get("seed", 0)),
-                           checkpoint=args.get("checkpoint", "checkpoints/unet_ring.pt") or None)
+                           checkpoint=args.get("checkpoint", "checkpoints/unet_ring.pt") or None,
+                           frames=int(args.get("frames", 16)))
     out = Path(args.get("out", f"demos/hybrid_vs/{meta['part']}.json"))
     out.parent.mkdir(parents=True, exist_ok=True)
     meta["image"] = out.with_suffix(".npz").name
