@@ -13,7 +13,13 @@ controller's own calls (CPU, the networks on ``threads`` torch threads):
   position (mm) and angle (deg) of the end-effector against the true bottleneck pose,
   median over episodes; and the success count.
 
-    python benchmarks/control.py [--controllers ea_ctfvs end_to_end] [--tasks dsub_a1] [--episodes 3]
+For the hybrid visual servoing controllers (``hybrid_vs``, ``pbvs``, ``hybrid_vs_threshold``,
+seed 002) the entry comes from ``benchmarks/hybrid_vs.py`` on their own task ``ring_hvs``
+(perturbation ``hvs_start``, ``--tasks`` / ``--perturb`` do not apply): feature extraction ms
+per frame (U-Net + ring features, the controller's trace), alignment steps to converge
+(median, 0.1 mm / 0.1 deg) and the true alignment error before insertion.
+
+    python benchmarks/control.py [--controllers ea_ctfvs end_to_end hybrid_vs] [--tasks dsub_a1] [--episodes 3]
 """
 from __future__ import annotations
 
@@ -82,15 +88,38 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
         env.close()
 
 
+HVS = ("hybrid_vs", "pbvs", "hybrid_vs_threshold")
+
+
+def hybrid_vs_entry(controller: str, episodes: int) -> dict:
+    """The seed-002 figures of ``controller`` from benchmarks/hybrid_vs.py (same episodes)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("hvs_bench", Path(__file__).with_name("hybrid_vs.py"))
+    hvs = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hvs)
+    recs = [hvs.run("ring_hvs", controller, "hvs_start", e) for e in range(episodes)]
+    s = hvs.summarize(recs)
+    return {"task": "ring_hvs", "perturb": "hvs_start", "episodes": s["episodes"], "successes": s["success"],
+            "failures": s["failures"], "feature_ms_per_frame_median": s["feature_ms_median"],
+            "steps_to_converge_median": s["steps_to_converge_median"], "converged": s["converged"],
+            "align_pos_mm_median": s["align_pos_mm_median"], "align_angle_deg_median": s["align_angle_deg_median"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--controllers", nargs="+", default=["ea_ctfvs", "end_to_end"])
+    ap.add_argument("--controllers", nargs="+", default=["ea_ctfvs", "end_to_end", "hybrid_vs"])
     ap.add_argument("--tasks", nargs="+", default=["dsub_a1", "dsub_a2", "dsub_a3"])
     ap.add_argument("--perturb", default="alignment_15cm+distractors")
     ap.add_argument("--episodes", type=int, default=2)
     a = ap.parse_args()
     out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes}
     for c in a.controllers:
+        if c in HVS:
+            out[c] = hybrid_vs_entry(c, a.episodes)
+            print(f"{c}: {json.dumps(out[c])}", flush=True)
+            continue
         runs = [run(c, t, a.perturb, e) for t in a.tasks for e in range(a.episodes)]
         ms: dict[str, list[float]] = {}
         for r in runs:

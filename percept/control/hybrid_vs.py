@@ -78,9 +78,11 @@ class HybridVSConfig:
     (m/s, rad/s); v_transfer: speed of the D2 / D1 - d moves (m/s). d: the last insertion
     distance (m; the seed: 3 mm), None = the demo's. threads: torch threads of the U-Net.
     rz_refine_deg: hybrid law only, an addition to the seed: once the matched groove rotation
-    is within this (deg), it is refined by registering the ring area of the grey desired image
-    onto the current one (:func:`~percept.perception.ring_features.refine_rotation`); 0 = the
-    seed's groove angles only.
+    is within this (deg), it is refined by registering the ring area of the desired image onto
+    the current one (:func:`~percept.perception.ring_features.refine_rotation`); 0 = the
+    seed's groove angles only. rz_refine_on: which images are registered, "probability" (the
+    segmenter's map: as robust to lighting as the mask) or "grey" (the colour images' mean:
+    no better under fixed lighting, fooled by varied lighting).
     feature: :class:`~percept.perception.ring_features.FeatureConfig` overrides. insert: the
     final descent and press (its approach_clearance is replaced by d - insertion depth)."""
 
@@ -110,6 +112,7 @@ class HybridVSConfig:
     d: float | None = None
     threads: int | None = 1
     rz_refine_deg: float = 2.0
+    rz_refine_on: str = "contrast"
     feature: dict = field(default_factory=dict)
     insert: ScriptConfig = field(default_factory=ScriptConfig)
 
@@ -118,6 +121,8 @@ class HybridVSConfig:
             raise ValueError(f"segmenter must be 'unet' or 'threshold', got {self.segmenter!r}")
         if self.law not in ("hybrid", "pbvs"):
             raise ValueError(f"law must be 'hybrid' or 'pbvs', got {self.law!r}")
+        if self.rz_refine_on not in ("probability", "grey", "contrast"):
+            raise ValueError(f"rz_refine_on must be 'probability', 'grey' or 'contrast', got {self.rz_refine_on!r}")
         if self.pivot not in ("camera", "ring"):
             raise ValueError(f"pivot must be 'camera' or 'ring', got {self.pivot!r}")
         if not all(0 < g <= 1 for g in (self.k1, self.k2, self.ka, self.kb)):
@@ -190,6 +195,7 @@ class HybridVSBase:
         from percept.perception.ring_features import ring_features
 
         seg = self.segment(rgb)
+        self._last_prob = seg.probability
         return ring_features(seg.probability, depth, K, self.fcfg, rng)
 
     @staticmethod
@@ -211,13 +217,17 @@ class HybridVSBase:
     def error(self, f, depth: np.ndarray, K, rgb: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """The law's error (6,) of features ``f`` against the desired ones, and grooves matched
         (the hybrid law's rotation refined on ``rgb`` near convergence, ``rz_refine_deg``)."""
-        from percept.perception.ring_features import groove_points_3d, match_grooves, refine_rotation
+        from percept.perception.ring_features import groove_points_3d, local_contrast, match_grooves, refine_rotation
 
         if self.cfg.law == "hybrid":
-            dz, n = match_grooves(f.groove_angles, self.des_f.groove_angles)
+            dz, n = match_grooves(f.groove_angles, self.des_f.groove_angles, near=self._rz_expected)
             self.refined = False
             if rgb is not None and abs(dz) < np.deg2rad(self.cfg.rz_refine_deg):
-                r = refine_rotation(_grey(rgb), self.des_grey, f, self.des_f, K, dz)
+                cur, des = {"probability": lambda: (self._last_prob, self.des_prob),
+                            "grey": lambda: (_grey(rgb), _grey(self.desired.rgb)),
+                            "contrast": lambda: (local_contrast(_grey(rgb)), local_contrast(_grey(self.desired.rgb)))
+                            }[self.cfg.rz_refine_on]()
+                r = refine_rotation(cur, des, f, self.des_f, K, dz)
                 if r is not None:
                     dz, self.refined = r, True
             return hybrid_error(f, self.des_f, K, dz), n
@@ -247,8 +257,8 @@ class HybridVSBase:
             raise ValueError(f"{self.name}: desired image {self.desired.rgb.shape[:2]}, camera {self.K.height} x {self.K.width}")
         self.rng = np.random.default_rng(0)
         self.des_f = self.features(self.desired.rgb, self.desired.depth, self.K, self.rng)
+        self.des_prob = self._last_prob
         self.des_grooves_3d, _ = groove_points_3d(self.des_f, self.K)
-        self.des_grey = _grey(self.desired.rgb)
         self.des_P = self.centre_point(self.desired.depth, self.des_f.centre_uv, self.K)
         self._trace = {k: [] for k in ("e_x_mm", "e_y_mm", "e_z_mm", "e_rx_deg", "e_ry_deg", "e_rz_deg",
                                        "e_pos_mm", "e_rot_deg", "grooves_matched", "rz_refined", "feature_ms")}
@@ -257,6 +267,7 @@ class HybridVSBase:
         self.reference = self.setpoint.copy()
         self._reached_at: float | None = None
         self._depths: list[np.ndarray] = []
+        self._rz_expected: float | None = None
         self.phase = "align"
         self.script: ScriptedInsertion | None = None
         self._measure(obs)
@@ -300,6 +311,9 @@ class HybridVSBase:
             self._trace["converged"] = [float(converged)]
             self._start_insertion(obs)
             return
+        # what this command should leave of the rotation error: the next groove match looks
+        # there first (the five grooves are nearly symmetric under ~230 deg; see match_grooves)
+        self._rz_expected = float((1.0 - self.gains()[5]) * e[5]) if self.cfg.law == "hybrid" else None
         pivot = f.P_C if self.cfg.pivot == "ring" else None
         self.reference = camera_motion(obs.T_BE, self.T_EC, self.gains() * e, pivot)
         self.iteration += 1

@@ -48,7 +48,7 @@ import numpy as np
 from percept.geometry.camera import Intrinsics
 from percept.geometry.fitting import Ellipse, ellipse_points, fit_ellipse, ransac_plane
 
-__all__ = ["FeatureConfig", "NoRing", "RingFeatures", "groove_points_3d", "match_grooves", "refine_rotation",
+__all__ = ["FeatureConfig", "NoRing", "RingFeatures", "groove_points_3d", "local_contrast", "match_grooves", "refine_rotation",
            "ring_features", "synthetic_ring", "wrap"]
 
 
@@ -288,7 +288,8 @@ def groove_points_3d(f: RingFeatures, K: Intrinsics) -> tuple[np.ndarray, np.nda
     return np.arctan2(D @ ey, D @ ex), P
 
 
-def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2rad(8.0)) -> tuple[float, int]:
+def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2rad(8.0), near: float | None = None,
+                  window: float = np.deg2rad(10.0)) -> tuple[float, int]:
     """The rotation ``delta`` (rad, in [-pi, pi)) that best maps the desired groove angles onto
     the current ones (``current ~ desired + delta``, modulo 2 pi), and how many grooves it matches.
 
@@ -298,8 +299,10 @@ def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2
     mean of its matched residuals. Five unevenly spaced grooves have one best rotation; missing
     or extra (spurious) detections only lower the count. Caution, the seed's five angles are
     nearly symmetric under a turn of ~230 deg: four of them then land within 6 deg of another
-    groove, so with one groove missed the true rotation wins only on the residuals. Raises
-    :class:`NoRing` if nothing can be matched.
+    groove, so with one groove missed the true rotation wins only on the residuals. Hence
+    ``near`` (rad, optional; an addition to the seed): where the caller expects the rotation
+    (the servo: what its last command left), only proposals within ``window`` of it compete,
+    unless none is there. Raises :class:`NoRing` if nothing can be matched.
 
     >>> d = np.deg2rad([10.26, 39.06, 138.60, 174.96, 270.54])
     >>> delta, n = match_grooves(wrap(d + np.deg2rad(-170.0)), d)
@@ -309,15 +312,17 @@ def match_grooves(current: np.ndarray, desired: np.ndarray, tol: float = np.deg2
     c, dsr = np.asarray(current, float), np.asarray(desired, float)
     if len(c) == 0 or len(dsr) == 0:
         raise NoRing(f"groove matching: {len(c)} current and {len(dsr)} desired grooves")
+    proposals = [float(wrap(ci - dj)) for ci in c for dj in dsr]
+    if near is not None:
+        close = [p for p in proposals if abs(wrap(p - near)) < window]
+        proposals = close or proposals
     best = (-1, np.inf, 0.0)
-    for ci in c:
-        for dj in dsr:
-            delta = float(wrap(ci - dj))
-            res = np.abs(wrap(c[None, :] - dsr[:, None] - delta)).min(axis=1)
-            ok = res < tol
-            score = (int(ok.sum()), float(res[ok].sum()))
-            if score[0] > best[0] or (score[0] == best[0] and score[1] < best[1]):
-                best = (score[0], score[1], delta)
+    for delta in proposals:
+        res = np.abs(wrap(c[None, :] - dsr[:, None] - delta)).min(axis=1)
+        ok = res < tol
+        score = (int(ok.sum()), float(res[ok].sum()))
+        if score[0] > best[0] or (score[0] == best[0] and score[1] < best[1]):
+            best = (score[0], score[1], delta)
     n, _, delta = best
     r = wrap(c[None, :] - dsr[:, None] - delta)
     idx = np.abs(r).argmin(axis=1)
@@ -338,9 +343,19 @@ def _band_mask(shape: tuple[int, int], f: RingFeatures, outer_px: float, inner_p
     return m
 
 
+def local_contrast(img: np.ndarray, sigma_px: float = 2.0, floor: float = 2.0) -> np.ndarray:
+    """(H, W) float32: ``img`` minus its local mean over a Gaussian of ``sigma_px``, divided by
+    the local standard deviation (at least ``floor``, in ``img``'s units), so the edges stay and
+    smooth shading and gain changes (another key light) go."""
+    g = np.asarray(img, np.float32)
+    m = cv2.GaussianBlur(g, (0, 0), sigma_px)
+    v = cv2.GaussianBlur((g - m) ** 2, (0, 0), sigma_px)
+    return (g - m) / np.sqrt(v + floor ** 2)
+
+
 def refine_rotation(cur_img: np.ndarray, des_img: np.ndarray, cur: RingFeatures, des: RingFeatures, K: Intrinsics,
                     coarse: float, margin_px: float = 1.5, inner_margin_px: float = 4.0,
-                    iterations: int = 100) -> float | None:
+                    iterations: int = 100, max_change_deg: float = 0.75) -> float | None:
     """The ring's rotation about the optical axis (rad, ``current ~ desired + delta`` as in
     :func:`match_grooves`) refined by registering the whole ring area of the desired image onto
     the current one; None if the registration fails (then keep ``coarse``).
@@ -355,7 +370,9 @@ def refine_rotation(cur_img: np.ndarray, des_img: np.ndarray, cur: RingFeatures,
     invariant to the images' gain and offset), started from ``coarse`` about the ellipse
     centres, so all groove and ring edges fit at once, sub-pixel; the rotation is read in
     normalised image coordinates (this camera's pixels are not square). ``coarse`` (from the
-    groove matching) must be within a few degrees: the caller uses this near convergence."""
+    groove matching) must be within a few degrees: the caller uses this near convergence; a
+    result more than ``max_change_deg`` from it is refused (None: a registration misled, e.g.
+    by a shadow; the groove angles are within ~0.5 deg)."""
     S = np.diag([K.fx, K.fy])
     c, s_ = np.cos(coarse), np.sin(coarse)
     A = S @ np.array([[c, -s_], [s_, c]]) @ np.linalg.inv(S)  # the rotation in pixel coordinates
@@ -371,7 +388,7 @@ def refine_rotation(cur_img: np.ndarray, des_img: np.ndarray, cur: RingFeatures,
         return None
     An = np.linalg.inv(S) @ W[:, :2].astype(float) @ S
     delta = float(np.arctan2(An[1, 0] - An[0, 1], An[0, 0] + An[1, 1]))
-    return delta if abs(wrap(delta - coarse)) < np.deg2rad(2.0) else None
+    return delta if abs(wrap(delta - coarse)) < np.deg2rad(max_change_deg) else None
 
 
 def synthetic_ring(K: Intrinsics, z: float, r_in: float, r_out: float, grooves_deg=(), groove_w_deg: float = 8.0,

@@ -101,11 +101,13 @@ def test_bad_configs_are_errors():
     assert make_controller("hybrid_vs_threshold", kn, {}).cfg.segmenter == "threshold"
 
 
-def _episode(controller: str, task_env: dict | None = None, perturb: str = "hvs_start", episode: int = 0) -> dict:
+def _episode(controller: str, task_env: dict | None = None, perturb: str = "hvs_start", episode: int = 0,
+             params: dict | None = None) -> dict:
     from percept.eval.catalog import Catalog
     from percept.eval.runner import EpisodeJob, episode_seed, run_episode
 
-    cat = Catalog(tasks={"ring_hvs": {"env": task_env}} if task_env else None)
+    cat = Catalog(tasks={"ring_hvs": {"env": task_env}} if task_env else None,
+                  controllers={controller: {"params": params}} if params else None)
     task = cat.task("ring_hvs")
     return run_episode(EpisodeJob(task, cat.controller(controller), cat.perturb(perturb), episode,
                                   episode_seed(0, task.name, episode), "test"))
@@ -118,6 +120,26 @@ def test_a_frame_without_the_ring_fails_the_episode_with_its_reason():
     assert rec["failure"].startswith("controller raised: NoRing")
 
 
+def test_mean_depth_averages_the_returns_only():
+    from percept.control.hybrid_vs import mean_depth
+
+    a = np.array([[0.20, 0.0], [0.0, 0.3]])
+    b = np.array([[0.22, 0.0], [0.25, 0.0]])
+    assert np.allclose(mean_depth([a, b]), [[0.21, 0.0], [0.25, 0.3]])
+
+
+def test_an_episode_not_converged_beyond_the_insertion_tolerance_stops_with_its_reason():
+    """At the capture pose (no perturbation), thresholds no frame can meet and one iteration:
+    the episode does not insert, it fails naming NotConverged, and the trace says converged 0."""
+    tiny = {"eps_mm": 1e-6, "eps_deg": 1e-6, "eps_tilt_deg": 1e-6, "max_iterations": 1,
+            "insert_tol_mm": 1e-6, "insert_tol_deg": 1e-6}
+    rec = _episode("hybrid_vs", perturb="none", params=tiny)
+    assert not rec["success"]
+    assert rec["failure"].startswith("controller raised: NotConverged: not converged after 1 iterations")
+    assert rec["trace"]["converged"] == [0.0] and len(rec["trace"]["e_x_mm"]) == 2
+    assert "transfer" not in [p for _, p in rec["phases"]]
+
+
 @pytest.mark.slow
 def test_one_closed_loop_hybrid_vs_episode_aligns_and_inserts():
     rec = _episode("hybrid_vs")
@@ -126,3 +148,4 @@ def test_one_closed_loop_hybrid_vs_episode_aligns_and_inserts():
     assert tr["e_pos_mm"][0] > 3.0 and tr["e_pos_mm"][-1] < 0.15
     assert tr["e_rot_deg"][-1] < 0.2 and len(tr["e_pos_mm"]) <= 21
     assert [p for _, p in rec["phases"]][:2] == ["align", "transfer"]
+    assert rec["trace"]["converged"] == [1.0] and rec["trace"]["rz_refined"][-1] == 1.0

@@ -10,8 +10,8 @@ import pytest
 
 from percept.geometry.camera import Intrinsics, project
 from percept.geometry.so3 import rot_x, rot_y, rot_z
-from percept.perception.ring_features import (NoRing, FeatureConfig, match_grooves, ring_features, synthetic_ring,
-                                              wrap)
+from percept.perception.ring_features import (NoRing, FeatureConfig, match_grooves, refine_rotation, ring_features,
+                                              synthetic_ring, wrap)
 
 ROOT = Path(__file__).resolve().parents[2]
 K = Intrinsics(321.3, 288.7, 96.0, 62.5, 192, 125)  # yan_gocator at scale 0.1 (non-square pixels)
@@ -116,3 +116,29 @@ def test_no_ring_and_no_hole_raise_with_the_reason():
         ring_features(prob, np.zeros_like(prob), K)
     with pytest.raises(NoRing, match="area"):
         ring_features(prob, None, K, FeatureConfig(min_area_px=10_000))
+
+
+def test_refine_rotation_recovers_small_turns():
+    """Area-sampled synthetic rings turned by 0-0.5 deg about the optical axis and shifted by a
+    fraction of a pixel: the registration recovers the turn within 0.03 deg; a coarse start
+    5 deg off is refused (None). (On these ideal probability maps the groove angles are as
+    good; on rendered frames through the U-Net they are not: benchmarks/hybrid_vs.py.)"""
+    R0, t0 = FACING @ rot_z(np.deg2rad(25.0)), np.array([0.002, -0.001, 0.19])
+    kw = dict(groove_w_deg=10.0, supersample=4)
+    prob_d, depth_d = synthetic_ring(K, 0.19, 0.017, 0.0215, GROOVES, R_CH=R0, t_C=t0, **kw)
+    des = ring_features(prob_d, depth_d, K)
+    worst = 0.0
+    for i, turn in enumerate([0.07, 0.3, -0.5]):
+        # a turn of the camera about its axis: the ring turns by -turn in C
+        R = rot_z(np.deg2rad(-turn)) @ R0
+        t = rot_z(np.deg2rad(-turn)) @ (t0 + [1e-4 * i, -6e-5 * i, 0.0])
+        prob, depth = synthetic_ring(K, 0.19, 0.017, 0.0215, GROOVES, R_CH=R, t_C=t, **kw)
+        f = ring_features(prob, depth, K)
+        coarse, _ = match_grooves(f.groove_angles, des.groove_angles)
+        fine = refine_rotation(255 * prob, 255 * prob_d, f, des, K, coarse)
+        assert fine is not None
+        # the image turns by -turn about the optical axis: current ~ desired - turn
+        worst = max(worst, abs(np.rad2deg(fine) + turn))
+        if i == 1:
+            assert refine_rotation(255 * prob, 255 * prob_d, f, des, K, coarse + np.deg2rad(5.0)) is None
+    assert worst < 0.03, worst
