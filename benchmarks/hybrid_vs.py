@@ -14,6 +14,9 @@ the desired-image file (``truth.T_HE``), giving the alignment error the insertio
 judge (seated, no physics violation). ``steps_to_converge``: the first alignment iteration at
 which every believed error component is below 0.1 mm / 0.1 deg (the controller's trace; None if
 never). ``frames``: frames for the feature-extraction timing (U-Net + features, 1 thread).
+``cap_reached_inserted`` / ``cap_reached_stopped``: episodes that used up the controller's
+alignment iterations and then inserted (believed error within its insertion tolerance) or
+stopped with ``NotConverged``.
 
 With ``results=``: no episodes are run; the eval suite's records give success, steps to
 converge and the believed error curves per alignment step (median and quartiles per step over
@@ -90,6 +93,7 @@ def run(task_name: str, ctrl_name: str, perturb: str, episode: int, seed: int = 
         failure, ok = judge(failure, bool(info.seated), bool(info.physics_violation))
         tr = ctrl.trace() if hasattr(ctrl, "_trace") and ctrl._trace else {}
         rec.update(success=ok, failure=failure, iterations=len(tr.get("e_x_mm", [])),
+                   converged_flag=tr["converged"][0] if tr.get("converged") else None,
                    steps_to_converge=steps_to_converge(tr) if tr else None,
                    e_pos_mm=tr.get("e_pos_mm"), e_rot_deg=tr.get("e_rot_deg"),
                    feature_ms=float(np.median(tr["feature_ms"])) if tr.get("feature_ms") else None,
@@ -124,6 +128,13 @@ def feature_timing(frames: int) -> dict:
     return out
 
 
+def _not_converged(flags: list, failures: list) -> dict:
+    """Episodes whose alignment hit its iteration cap: inserted anyway (within the controller's
+    insertion tolerance; trace ``converged`` 0) or stopped (``NotConverged``)."""
+    return {"cap_reached_inserted": sum(f == 0.0 for f in flags),
+            "cap_reached_stopped": sum(str(x).startswith("controller raised: NotConverged") for x in failures)}
+
+
 def summarize(recs: list[dict]) -> dict:
     def med(key, only_ok=False):
         v = [r[key] for r in recs if r.get(key) is not None and (r["success"] or not only_ok)]
@@ -139,6 +150,7 @@ def summarize(recs: list[dict]) -> dict:
             "align_abs_yaw_deg_median": float(np.median([abs(r["align_yaw_deg"]) for r in recs if "align_yaw_deg" in r]))
             if any("align_yaw_deg" in r for r in recs) else None,
             "feature_ms_median": med("feature_ms"),
+            **_not_converged([r.get("converged_flag") for r in recs], [r["failure"] for r in recs]),
             "failures": sorted({str(r["failure"]) for r in recs if r["failure"]})}
 
 
@@ -165,6 +177,7 @@ def from_results(path: str, plot: str | None = None) -> dict:
         out[key] = {"episodes": len(recs), "success": int(sum(r["success"] for r in recs)),
                     "converged": len(conv_ok), "steps_to_converge_median": float(np.median(conv_ok)) if conv_ok else None,
                     "steps_to_converge_p90": float(np.percentile(conv_ok, 90)) if conv_ok else None,
+                    **_not_converged([(r["trace"].get("converged") or [None])[0] for r in recs], [r["failure"] for r in recs]),
                     "e_pos_mm_median_per_step": [b[1] if b else None for b in curves[key][0]][:12],
                     "e_rot_deg_median_per_step": [b[1] if b else None for b in curves[key][1]][:12],
                     "failures": sorted({str(r["failure"])[:80] for r in recs if r["failure"]})}

@@ -29,6 +29,12 @@ signed), then ``D1 - d`` along E's -z (the approach), then the last ``d`` and th
 stop with the shared :class:`~percept.control.base.ScriptedInsertion` (goal: the aligned pose
 moved by (-D2, 0, -D1) in E).
 
+Additions to the seed (documented at their config keys, measured in the README): the
+rotation about z refined by image registration near convergence (``rz_refine_deg``), the
+groove match looked for near the rotation the last command should have left, the depth
+averaged over ``depth_frames`` standing still, separate tilt threshold ``eps_tilt_deg``, and
+no insertion after ``max_iterations`` beyond ``insert_tol_mm`` / ``insert_tol_deg``.
+
 A frame without a usable ring raises :class:`~percept.perception.ring_features.NoRing`; the
 harness records the episode as failed with that reason.
 
