@@ -9,7 +9,8 @@ contact model's wrench at the true hole and its projection, with noise): 5 steps
 the peg away from the hole ("free"), the peg descending through the opening ("entry",
 tip above 10 mm into the hole), inside it ("inserted") and pressing on the floor
 ("seated"). Step times (ms) include propagation with the bridge test, both likelihoods
-and resampling; the voxel map / point shell build is timed apart (cached after it).
+and resampling, by wall clock and by the thread's CPU time (``*_cpu_*``: the figure that holds
+on a shared machine); the voxel map / point shell build is timed apart (cached after it).
 """
 from __future__ import annotations
 
@@ -53,6 +54,7 @@ def run(part_name: str, samples: int, seed: int) -> dict:
     pf.initialise_from_detection(cam.project(hole[None])[0] + rng.normal(0, 2.0, 2), 0.0)
     depth = part.insertion_depth
     phases: dict[str, list[float]] = {"free": [], "entry": [], "inserted": [], "seated": []}
+    cpu: dict[str, list[float]] = {name: [] for name in phases}  # the thread's CPU time per step
     k = 0
     while True:
         k += 1
@@ -71,8 +73,10 @@ def run(part_name: str, samples: int, seed: int) -> dict:
         uv = cam.project(hole[None])[0] + rng.normal(0, 2.0, 2)
         if np.linalg.norm(uv - cam.project(tip[None])[0]) < 100:
             uv = None
+        c0 = time.thread_time()
         r = pf.step(0.2 * k, T, w, uv)
         phases[phase].append(r.ms)
+        cpu[phase].append(1e3 * (time.thread_time() - c0))
     err = np.linalg.norm(r.estimate - hole)
     out = {"build_s": round(build_s, 2), "shell_points": len(pf.model.shell.points),
            "final_error_mm": round(1e3 * float(err), 3)}
@@ -83,6 +87,10 @@ def run(part_name: str, samples: int, seed: int) -> dict:
         out[f"{name}_ms_max"] = round(float(np.max(ms)), 1)
     out["contact_ms_mean"] = round(float(np.mean(phases["entry"] + phases["inserted"] + phases["seated"])), 1)
     out["hz_in_contact"] = round(1e3 / out["contact_ms_mean"], 1)
+    contact_cpu = cpu["entry"] + cpu["inserted"] + cpu["seated"]
+    out["contact_cpu_ms_mean"] = round(float(np.mean(contact_cpu)), 1)
+    out["seated_cpu_ms_median"] = round(float(np.median(cpu["seated"])), 1)
+    out["hz_in_contact_cpu"] = round(1e3 / out["contact_cpu_ms_mean"], 1)
     out["steps"] = len(all_ms)
     return out
 

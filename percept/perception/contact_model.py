@@ -49,7 +49,7 @@ NO_CONTACT, CONTACT, INVALID = 0, 1, 2
 FAR = 1.0
 
 #: Lookups per chunk in :meth:`ContactModel.evaluate` (cache-sized temporaries).
-CHUNK_POINTS = 16384
+CHUNK_POINTS = 65536
 
 
 @dataclass(frozen=True)
@@ -108,6 +108,27 @@ class VoxelMap:
         c0 = c00 + gy * (c01 - c00)
         c1 = c10 + gy * (c11 - c10)
         return c0 + gx * (c1 - c0)
+
+    def lookup_nearest_grid(self, gx: np.ndarray, gy: np.ndarray, gz: np.ndarray) -> np.ndarray:
+        """The value of the nearest voxel centre (the seed's voxmap query, McNeely's VPS: one
+        read instead of the eight of :meth:`lookup_grid`), same arguments (left unchanged);
+        off the grid the nearest border voxel. float32, their shape."""
+        n = self.sdf.shape
+        base = None
+        for g, nk, stride in ((gx, n[0], n[1] * n[2]), (gy, n[1], n[2]), (gz, n[2], 1)):
+            i = np.clip(g + np.float32(0.5), 0, np.float32(nk - 1)).astype(np.intp)
+            if stride != 1:
+                i *= stride
+            base = i if base is None else base + i
+        return self.sdf.reshape(-1).take(base)
+
+    def lipschitz(self) -> float:
+        """A Lipschitz constant of the trilinear lookup (per unit length, dimensionless):
+        within a cell each partial derivative is an interpolation of the cell's edge
+        differences / pitch, so the largest neighbour difference per axis bounds it (about 1
+        for a true distance field; the map's band seams make it somewhat larger)."""
+        d = [float(np.max(np.abs(np.diff(self.sdf, axis=k)))) / self.pitch for k in range(3)]
+        return float(np.sqrt(sum(v * v for v in d)))
 
 
 @dataclass(frozen=True)
@@ -178,7 +199,8 @@ def build_voxel_map(mesh: trimesh.Trimesh, pitch: float = 1e-3, margin: float = 
 
     Exact point-to-triangle distances within ``band`` of the surface (triangles culled
     per ``block``^3 voxel block by their bounds), the Euclidean distance transform of the
-    occupancy beyond it (only ever compared with thresholds of a few mm). The grid covers
+    occupancy beyond it, less one pitch and at least ``band`` (only ever compared with
+    thresholds of a few mm). The grid covers
     the mesh bounds plus ``margin``.
     """
     if not mesh.is_watertight:
@@ -189,7 +211,10 @@ def build_voxel_map(mesh: trimesh.Trimesh, pitch: float = 1e-3, margin: float = 
     occ = _occupancy(mesh, xs, ys, zs)
     edt = np.where(occ, -ndimage.distance_transform_edt(occ, sampling=pitch),
                    ndimage.distance_transform_edt(~occ, sampling=pitch))
-    sdf = edt.copy()
+    # Beyond the band: the voxel-centre EDT less one pitch (it overestimates the distance to
+    # the surface by up to 0.87 pitch), at least the band: no 2 mm jump at the band's seam,
+    # so the map's Lipschitz constant (the bound the pruning uses) stays near 1.
+    sdf = np.sign(edt) * np.maximum(np.abs(edt) - pitch, band)
     tri = mesh.triangles
     tlo, thi = tri.min(axis=1), tri.max(axis=1)
     for i in range(0, n[0], block):
@@ -268,6 +293,7 @@ class ContactModel:
         # torque lever of each point's unit force about O: s_j x n_j (P, 3)
         self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
         self._normals = shell.normals_in.astype(np.float32)
+        self._lip = voxmap.lipschitz()
 
     @classmethod
     def from_part(cls, part, stiffness: float = 25000.0, d_t: float = 2e-3, pitch: float = 1e-3,
@@ -289,50 +315,122 @@ class ContactModel:
         d = np.asarray(distance)
         return np.where(d < 0, NO_CONTACT, np.where(d < self.d_t, CONTACT, INVALID)).astype(np.int8)
 
+    def _shell_in_grid(self, shell: PointShell, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None):
+        """Shell points and candidate shifts in grid units: (qg (P_sel, 3) float32 of the
+        points that fall in the grid for at least one candidate, their indices (P_sel,), cg
+        (N, 3) float32): the lookup of point j for candidate i is at ``qg_j - cg_i``."""
+        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
+        T_BO = np.asarray(T_BO, float)
+        q = (shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
+        c = p_BH @ R_BH
+        vm = self.voxmap
+        sel = np.all((q >= vm.lo + c.min(0)) & (q <= vm.hi + c.max(0)), axis=1)
+        idx = np.nonzero(sel)[0]
+        inv = np.float32(1.0 / vm.pitch)
+        return ((q[idx] - vm.origin) * inv).astype(np.float32), idx, (c * inv).astype(np.float32)
+
+    def _bounds(self, qg: np.ndarray, cg: np.ndarray):
+        """For the pruning: (perm (P,), the points by their lookup s0 at the candidates' mean
+        shift, ascending; s0 (P,) m in that order; r (N,) m, each candidate's distance from
+        the mean; order (N,), the candidates by r). Candidate i's lookup of point j is at
+        least ``s0_j - L r_i`` (L: :meth:`VoxelMap.lipschitz`), so the points that can matter
+        for a chunk of candidates are a prefix of ``perm``."""
+        cm = cg.mean(axis=0)
+        s0 = self.voxmap.lookup_grid(*(np.ascontiguousarray(qg[:, k] - cm[k]) for k in range(3)))
+        perm = np.argsort(s0, kind="stable")
+        r = np.linalg.norm(cg - cm, axis=1) * self.voxmap.pitch
+        return perm, s0[perm], r, np.argsort(r, kind="stable")
+
     def evaluate(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None,
-                 wrench: bool = True, coarse: bool = False) -> ContactResult:
+                 wrench: bool = True, coarse: bool = False, prune: bool = False) -> ContactResult:
         """Contact distance, class and (optionally) virtual wrench for one peg pose and N
         hole positions.
 
         T_BO: (4, 4) peg pose in B. p_BH: (N, 3) candidate hole origins in B, m.
         R_BH: (3, 3) hole orientation shared by all candidates (identity if None).
         coarse: use the coarse shell (class and distance only; no wrench).
+        prune: skip, per chunk of candidates, the shell points that cannot penetrate any of
+        them (their lookup at the candidates' mean shift exceeds the Lipschitz bound times the
+        chunk's largest distance from the mean). The classes and wrenches are unchanged; for a
+        candidate out of contact the distance is then only an upper bound (still < 0) of the
+        true one. The filter's tactile likelihood uses it (where the samples are a few mm
+        apart, the points more than a few mm from the receptacle drop out).
         """
         shell = self.coarse_shell if coarse else self.shell
         wrench = wrench and not coarse
         p_BH = np.atleast_2d(np.asarray(p_BH, float))
         N = p_BH.shape[0]
-        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
-        T_BO = np.asarray(T_BO, float)
-        # shell in H up to the per-candidate shift: q_j - c_i
-        q = (shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
-        c = p_BH @ R_BH
-        vm = self.voxmap
-        # Keep only shell points that fall in the grid for at least one candidate.
-        sel = np.all((q >= vm.lo + c.min(0)) & (q <= vm.hi + c.max(0)), axis=1)
         distance = np.full(N, -FAR)
         W = np.zeros((N, 6)) if wrench else None
-        if sel.any():
-            idx = np.nonzero(sel)[0]
-            inv = np.float32(1.0 / vm.pitch)
-            qg = ((q[idx] - vm.origin) * inv).astype(np.float32)
-            cg = (c * inv).astype(np.float32)
-            nrm, lev = self._normals[idx], self._lever[idx]
-            # candidates in chunks of about CHUNK_POINTS lookups: the (n, P) temporaries
-            # then stay in cache, several times faster than one pass over all N
-            step = max(1, CHUNK_POINTS // len(idx))
-            for a in range(0, N, step):
-                b = min(N, a + step)
-                g = [qg[None, :, k] - cg[a:b, k, None] for k in range(3)]
-                pen = -vm.lookup_grid(*g)  # (n, P_sel), > 0 = penetration
-                distance[a:b] = pen.max(axis=1)
-                if wrench:
-                    np.maximum(pen, 0, out=pen)
-                    n_pen = np.count_nonzero(pen, axis=1)
-                    scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
-                    W[a:b, :3] = (pen @ nrm) * scale[:, None]
-                    W[a:b, 3:] = (pen @ lev) * scale[:, None]
+        qg, idx, cg = self._shell_in_grid(shell, T_BO, p_BH, R_BH)
+        if not len(idx):
+            return ContactResult(distance, self.classify(distance), W)
+        vm = self.voxmap
+        nrm, lev = self._normals[idx], self._lever[idx]
+        if prune:
+            perm, s0, r, order = self._bounds(qg, cg)
+            qg, nrm, lev = qg[perm], nrm[perm], lev[perm]
+            # points 0..n_keep[i]-1 can penetrate candidate order[i] (s0 - L r < 0)
+            n_keep = np.searchsorted(s0, self._lip * r[order] + 1e-6, side="left")
+        else:
+            order = np.arange(N)
+            n_keep = np.full(N, len(idx))
+        qs = [np.ascontiguousarray(qg[:, k]) for k in range(3)]
+        # candidates in chunks of about CHUNK_POINTS lookups: the (n, P) temporaries
+        # then stay in cache, several times faster than one pass over all N
+        a = 0
+        while a < N:
+            m = int(n_keep[min(N - 1, a + max(1, CHUNK_POINTS // max(int(n_keep[a]), 1)) - 1)])
+            b = min(N, a + max(1, CHUNK_POINTS // max(m, 1)))
+            ids = order[a:b]
+            m = int(n_keep[b - 1])  # the chunk's largest r: its prefix covers the others
+            a = b
+            if m == 0:
+                distance[ids] = np.minimum(self._lip * r[ids] - float(s0[0]), -1e-9)
+                continue
+            g = [qs[k][None, :m] - cg[ids, k, None] for k in range(3)]
+            pen = -vm.lookup_grid(*g)  # (n, m), > 0 = penetration
+            distance[ids] = pen.max(axis=1)
+            if wrench:
+                np.maximum(pen, 0, out=pen)
+                n_pen = np.count_nonzero(pen, axis=1)
+                scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
+                W[ids, :3] = (pen @ nrm[:m]) * scale[:, None]
+                W[ids, 3:] = (pen @ lev[:m]) * scale[:, None]
         return ContactResult(distance, self.classify(distance), W)
+
+    def invalid(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None) -> np.ndarray:
+        """(N,) bool: candidates in the invalid class of eq. 2 (a penetration of at least
+        d_t), the only question the bridge test asks. Coarse shell and the nearest voxel
+        (the seed's voxmap query: one read per point instead of eight; within 0.87 voxel of
+        the trilinear lookup, against a 2 mm threshold), with the points that cannot reach
+        d_t for a chunk of candidates pruned as in :meth:`evaluate`."""
+        p_BH = np.atleast_2d(np.asarray(p_BH, float))
+        N = p_BH.shape[0]
+        out = np.zeros(N, bool)
+        qg, idx, cg = self._shell_in_grid(self.coarse_shell, T_BO, p_BH, R_BH)
+        if not len(idx):
+            return out
+        vm = self.voxmap
+        perm, s0, r, order = self._bounds(qg, cg)
+        qg = qg[perm]
+        # nearest >= trilinear - L * half the voxel diagonal >= s0 - L (r + 0.87 pitch)
+        slack = self._lip * 0.8661 * vm.pitch - self.d_t + 1e-6
+        n_keep = np.searchsorted(s0, self._lip * r[order] + slack, side="left")
+        qs = [np.ascontiguousarray(qg[:, k]) for k in range(3)]
+        thr = np.float32(-self.d_t)
+        a = 0
+        while a < N:
+            m = int(n_keep[min(N - 1, a + max(1, CHUNK_POINTS // max(int(n_keep[a]), 1)) - 1)])
+            b = min(N, a + max(1, CHUNK_POINTS // max(m, 1)))
+            ids = order[a:b]
+            m = int(n_keep[b - 1])
+            a = b
+            if m == 0:
+                continue
+            g = [qs[k][None, :m] - cg[ids, k, None] for k in range(3)]
+            out[ids] = (vm.lookup_nearest_grid(*g) <= thr).any(axis=1)
+        return out
 
 
 def _merged(body) -> trimesh.Trimesh:

@@ -285,12 +285,12 @@ class ParticleFilter:
             if len(active) == 0:
                 break
             p_II = p_I[active] + self.rng.normal(0, 1, (len(active), 3)) * np.asarray(p.sigma_pb)
-            inv = self.model.evaluate(T_BO, p_II, self.R_BH, coarse=True).cls == INVALID
+            inv = self.model.invalid(T_BO, p_II, self.R_BH)
             if not inv.any():
                 continue
             cand = active[inv]
             p_III = 0.5 * (p_I[cand] + p_II[inv])
-            ok = self.model.evaluate(T_BO, p_III, self.R_BH, coarse=True).cls != INVALID
+            ok = ~self.model.invalid(T_BO, p_III, self.R_BH)
             out[cand[ok]] = p_III[ok]
             n_bridge += int(ok.sum())
             active = np.setdiff1d(active, cand[ok], assume_unique=True)
@@ -303,7 +303,7 @@ class ParticleFilter:
         """(ln s_d + ln s_F (N,), classes (N,)): eq. 4 (penetration beyond d_t is penalised
         with sigma_d) and eq. 5 on the peg-frame wrench (skipped when ``wrench_O`` is None)."""
         p = self.params
-        res = self.model.evaluate(T_BO, self.positions, self.R_BH, wrench=wrench_O is not None)
+        res = self.model.evaluate(T_BO, self.positions, self.R_BH, wrench=wrench_O is not None, prune=True)
         excess = np.maximum(res.distance - self.model.d_t, 0.0)
         ll = -0.5 * (excess / p.sigma_d) ** 2
         if wrench_O is not None:

@@ -114,3 +114,36 @@ def test_shells_cover_the_peg_at_their_spacing(round_model):
     area = np.pi * 0.03945 ** 2 + 2 * np.pi * 0.03945 * 0.07
     assert 0.6 < len(sh.points) * 9e-6 / area < 1.6
     assert len(round_model.coarse_shell.points) < len(sh.points) / 3
+
+
+def test_pruned_evaluation_gives_the_same_classes_and_wrenches(round_model):
+    """prune=True skips shell points by a Lipschitz bound: it must not change what it returns
+    in contact (a wrong bound would drop penetrating points and change the wrench)."""
+    rng = np.random.default_rng(3)
+    for z, spread in ((0.004, 3e-3), (-0.02, 0.5e-3), (-0.0595, 1e-3), (-0.061, 2e-3)):
+        T = _peg_at(0.2e-3, 0.0, z)
+        T[:3, :3] = np.array([[np.cos(0.03), 0, np.sin(0.03)], [0, 1, 0], [-np.sin(0.03), 0, np.cos(0.03)]])
+        P = rng.normal(0, spread, (120, 3))
+        full, pruned = round_model.evaluate(T, P), round_model.evaluate(T, P, prune=True)
+        assert np.array_equal(full.cls, pruned.cls)
+        assert np.allclose(full.wrench, pruned.wrench, atol=1e-3)
+        touching = full.distance >= 0
+        assert np.allclose(full.distance[touching], pruned.distance[touching], atol=1e-7)
+        assert np.all(pruned.distance[~touching] < 0)
+
+
+def test_invalid_query_agrees_with_the_classes_away_from_the_threshold(round_model):
+    """invalid() (coarse shell, nearest voxel) answers the bridge test's question: clearly
+    invalid poses are invalid, clearly valid ones are not."""
+    assert round_model.invalid(_peg_at(4e-3, 0.0, -0.02), np.zeros((1, 3)))[0]  # 4 mm into the wall
+    assert round_model.invalid(_peg_at(0.0, 0.0, -0.064), np.zeros((1, 3)))[0]  # 4 mm into the floor
+    assert not round_model.invalid(_peg_at(0.0, 0.0, -0.03), np.zeros((1, 3)))[0]  # in the hole
+    assert not round_model.invalid(_peg_at(0.03, 0.0, -0.5e-3), np.zeros((1, 3)))[0]  # on the top face
+    rng = np.random.default_rng(4)
+    T = _peg_at(0.0, 0.0, -0.02)
+    P = rng.normal(0, 3e-3, (200, 3))
+    d = round_model.evaluate(T, P).distance
+    inv = round_model.invalid(T, P)
+    far = np.abs(d - round_model.d_t) > 1.5e-3  # the nearest voxel is within 0.87 mm x L
+    assert np.array_equal(inv[far], d[far] >= round_model.d_t)
+    assert inv.any() and not inv.all()
