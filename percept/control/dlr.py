@@ -52,7 +52,8 @@ from percept.sim.observation import Command, Observation
 from percept.strict import ConfigError
 
 TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
-              "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff")
+              "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff", "vel_x_mm_s", "vel_y_mm_s",
+              "reinit")
 
 
 @dataclass
@@ -78,7 +79,13 @@ class DlrConfig:
     "stalled". release_lateral: while settling on the floor, the set-point's position across the
     hole axis follows the measured TCP (no lateral spring force, so no moment that keeps the peg
     standing tilted on its edge; the rotational spring uprights it). timeout_s: give up. blob: detector settings
-    (:class:`percept.perception.blob.BlobParams` fields)."""
+    (:class:`percept.perception.blob.BlobParams` fields).
+    blob_feature: "far_wall" (the visual likelihood projects the far-wall point that the
+    detector measures, :func:`percept.perception.blob.far_wall_point_H`, computed at the first
+    detection from the told receptacle pose, the receptacle's CAD and the believed camera pose)
+    or "origin" (the seed: the hole origin H). clear_blob, max_speed_mm_s (None: unbounded),
+    reinit_px (None: off), max_force (N, None: off): FilterParams.clear_blob / max_speed / reinit_px /
+    max_force."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -114,6 +121,11 @@ class DlrConfig:
     timeout_s: float = 55.0
     seed: int = 0
     blob: dict = field(default_factory=dict)
+    blob_feature: str = "far_wall"
+    clear_blob: bool = True
+    max_speed_mm_s: float | None = 10.0
+    reinit_px: float | None = 50.0
+    max_force: float | None = 50.0
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -124,6 +136,8 @@ class DlrConfig:
                      "timeout_s", "init_timeout_s", "blob_size_tol"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
+        if self.blob_feature not in ("far_wall", "origin"):
+            raise ConfigError(f"dlr_pf.blob_feature must be 'far_wall' or 'origin', got {self.blob_feature!r}")
         if int(self.start_step) != self.start_step or self.start_step < 1:
             raise ConfigError(f"dlr_pf.start_step must be a positive integer, got {self.start_step}")
 
@@ -173,12 +187,22 @@ class DlrParticleFilterController:
     def _filter(self, obs: Observation):
         """The filter, built at the first detection (the contact model's voxel map takes
         seconds to build the first time in a process; an episode without a blob skips it)."""
+        from percept.perception.blob import far_wall_point_H
+        from percept.perception.contact_model import ContactModel, receptacle_mesh
         from percept.perception.particle_filter import FilterParams, ParticleFilter
 
         c = self.cfg
         sv = 1e-3 * c.sigma_velocity_mm_s
+        feature = (0.0, 0.0, 0.0)
+        if c.blob_feature == "far_wall":
+            vm = ContactModel.from_part(self.part).voxmap  # cached: the filter's own model below
+            feature = tuple(float(v) for v in far_wall_point_H(receptacle_mesh(self.part), vm, obs.T_BH_prior,
+                                                                 self.cam.T_BC[:3, 3]))
         params = FilterParams(n_samples=c.n_samples, sigma_v_px=c.sigma_v_px, occlusion_px=c.occlusion_px,
-                              likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band, sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0))
+                              likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band,
+                              sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
+                              max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
+                              reinit_px=c.reinit_px, max_force=c.max_force)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
@@ -239,7 +263,8 @@ class DlrParticleFilterController:
         est, spr = rep.estimate, rep.spread
         self.last.update(est_x_mm=1e3 * est[0], est_y_mm=1e3 * est[1], est_z_mm=1e3 * est[2],
                          spread_x_mm=1e3 * spr[0], spread_y_mm=1e3 * spr[1], spread_z_mm=1e3 * spr[2],
-                         filter_ms=rep.ms, n_eff=rep.n_eff)
+                         filter_ms=rep.ms, n_eff=rep.n_eff, vel_x_mm_s=1e3 * rep.velocity[0],
+                         vel_y_mm_s=1e3 * rep.velocity[1], reinit=float(rep.reinitialised))
         if self.n_filter >= c.start_step:
             T_BC_hat = make_pose(self.R_BH, est)
             st = self.executor.step(T_BC_hat, T_BO)

@@ -153,3 +153,52 @@ class BlobDetector:
         """(2,) centre (u, v) px of the largest blob, or None when there is none."""
         blobs = self.detect_all(image)
         return None if not blobs else np.array(blobs[0][:2])
+
+
+def far_wall_point_H(mesh_H, voxmap, T_BH: np.ndarray, cam_B: np.ndarray, count: int = 20000,
+                     seed: int = 0) -> np.ndarray:
+    """(3,) the point in the hole frame H whose projection the ``enclosed`` detector reports:
+    the image-area-weighted mean of the hole's *inner walls seen by the camera* (the dark
+    region the detector measures; the lit floor and top face are bright), computed from the
+    receptacle's CAD and the camera position, no image needed.
+
+    mesh_H: the receptacle's watertight mesh in H (trimesh, m). voxmap: its signed-distance
+    map (:class:`~percept.perception.contact_model.VoxelMap`, for the line of sight). T_BH:
+    (4, 4) the hole pose it is computed for (the told pose). cam_B: (3,) camera centre in B.
+    Inner walls: surface samples with a horizontal normal (|n_z| < 0.3), below the top, at
+    least 5 mm inside the block's footprint (not its outer faces). Seen: facing the camera
+    and the segment to it free of material (1 mm steps until 2 mm above the top). Weight of
+    a sample: its projected solid angle, cos / distance^2. Raises ValueError when no wall is
+    seen (a camera looking straight down into the hole sees none)."""
+    import trimesh
+
+    pts, face = trimesh.sample.sample_surface(mesh_H, count, seed=seed)
+    pts = np.asarray(pts)
+    n = np.asarray(mesh_H.face_normals)[face]
+    lo, hi = mesh_H.bounds
+    inner = (np.abs(n[:, 2]) < 0.3) & (pts[:, 2] < hi[2] - 0.5e-3) \
+        & np.all((pts[:, :2] > lo[:2] + 5e-3) & (pts[:, :2] < hi[:2] - 5e-3), axis=1)
+    pts, n = pts[inner], n[inner]
+    T_HB = np.linalg.inv(np.asarray(T_BH, float))
+    cam_H = T_HB[:3, :3] @ np.asarray(cam_B, float) + T_HB[:3, 3]
+    v = cam_H[None] - pts
+    dist = np.linalg.norm(v, axis=1)
+    vhat = v / dist[:, None]
+    cos = np.sum(n * vhat, axis=1)
+    ok = (cos > 0.02) & (vhat[:, 2] > 1e-3)
+    pts, vhat, cos, dist = pts[ok], vhat[ok], cos[ok], dist[ok]
+    if not len(pts):
+        raise ValueError("the camera sees no inner wall of the hole (none faces it)")
+    reach = (hi[2] + 2e-3 - pts[:, 2]) / vhat[:, 2]  # length of the sight line below the top
+    steps = np.arange(1.5e-3, float(reach.max()) + 1e-3, 1e-3)
+    seen = np.ones(len(pts), bool)
+    for s in steps:
+        live = s <= reach
+        if not live.any():
+            break
+        q = pts[live] + s * vhat[live]
+        seen[np.nonzero(live)[0][voxmap.lookup(q) < -0.2e-3]] = False
+    if not seen.any():
+        raise ValueError("the camera sees no inner wall of the hole")
+    w = cos[seen] / dist[seen] ** 2
+    return (w[:, None] * pts[seen]).sum(axis=0) / w.sum()

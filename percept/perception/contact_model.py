@@ -433,6 +433,11 @@ class ContactModel:
         return out
 
 
+def receptacle_mesh(part) -> trimesh.Trimesh:
+    """The receptacle's visual mesh in its frame H (the one the voxel map is built from)."""
+    return _merged(part.receptacle)
+
+
 def _merged(body) -> trimesh.Trimesh:
     meshes = [v.mesh for v in body.visuals]
     return meshes[0] if len(meshes) == 1 else trimesh.util.concatenate(meshes)

@@ -68,6 +68,23 @@ class FilterParams:
     the hole moves in the table plane, and without it the bridge test's 3 mm z steps let the
     z estimate drift (15 mm seen with a round peg jammed in the square hole).
     stiffness / d_t: of the contact model (25000 N/m, 2 mm), used by :meth:`ParticleFilter.for_part`.
+    feature_H: (3,) m, the point in the hole frame whose projection the blob detector reports
+    (the seed: H itself, (0, 0, 0); our detector measures the far inner wall,
+    :func:`percept.perception.blob.far_wall_point_H`).
+    clear_blob: a detection farther than ``occlusion_px`` from the projected peg is a hole the
+    peg does not hide, so the occlusion rule (likelihood 1 near the peg) is not applied to it
+    (the seed applies it always; then a filter whose samples all sit under the peg can never
+    be corrected by a blob seen elsewhere).
+    max_speed: bound on each sample's speed in the table plane, m/s (None: none; the
+    constant-velocity random walk is otherwise unbounded while vision is occluded).
+    reinit_px: when a clear blob (as above) lies farther than this from every sample's
+    projection, the samples are drawn anew along its ray (z band as at the start, velocity the
+    current weighted mean): sensor resetting, beyond the seed (None: off).
+    max_force: N, a measured contact wrench whose force exceeds this is scaled down to it
+    (force and torque alike, the direction kept) before eq. 5 (None: never). In the valid
+    classes the virtual model's force is at most ``stiffness * d_t`` (50 N); hundreds of
+    newtons of a wedged peg (friction, which the model lacks) would otherwise pull the samples
+    into deep penetrations in the wedge's direction.
     """
 
     n_samples: int = 320
@@ -86,6 +103,11 @@ class FilterParams:
     clip_z_band: bool = False
     stiffness: float = 25000.0
     d_t: float = 2e-3
+    feature_H: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    clear_blob: bool = False
+    max_speed: float | None = None
+    reinit_px: float | None = None
+    max_force: float | None = None
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -94,6 +116,14 @@ class FilterParams:
             raise ConfigError(f"FilterParams.n_samples must be a positive integer, got {self.n_samples}")
         if int(self.l_max) != self.l_max or self.l_max < 0:
             raise ConfigError(f"FilterParams.l_max must be a non-negative integer, got {self.l_max}")
+        if self.max_speed is not None and not self.max_speed > 0:
+            raise ConfigError(f"FilterParams.max_speed must be > 0 or None, got {self.max_speed}")
+        if self.max_force is not None and not self.max_force > 0:
+            raise ConfigError(f"FilterParams.max_force must be > 0 or None, got {self.max_force}")
+        if self.reinit_px is not None and not self.reinit_px > 0:
+            raise ConfigError(f"FilterParams.reinit_px must be > 0 or None, got {self.reinit_px}")
+        if np.asarray(self.feature_H, float).shape != (3,):
+            raise ConfigError(f"FilterParams.feature_H must be 3 numbers (m), got {self.feature_H}")
         if not 0 < self.miss_likelihood <= 1:
             raise ConfigError(f"FilterParams.miss_likelihood must be in (0, 1], got {self.miss_likelihood}")
         for name in ("sigma_v_px", "sigma_d", "sigma_force", "sigma_torque", "init_z_band"):
@@ -146,7 +176,8 @@ class StepReport:
     """What one filter step did (SI; spread is the weighted std per axis before resampling).
 
     visual_used: the visual term entered the weights. blob_lost: the visual term was
-    wanted but there was no detection. n_occluded: samples whose visual likelihood was 1.
+    wanted but there was no detection. reinitialised: the samples were drawn anew from the
+    blob (``FilterParams.reinit_px``). n_occluded: samples whose visual likelihood was 1.
     n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
     n_eff: effective sample size before resampling. ms: wall time of the step.
     """
@@ -163,6 +194,7 @@ class StepReport:
     n_bridge: int
     n_invalid: int
     ms: float
+    reinitialised: bool = False
 
 
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -251,15 +283,26 @@ class ParticleFilter:
             raise ConfigError("initialisation from a detection needs a camera")
         p = self.params
         n = p.n_samples
+        self.initialise(self._along_ray(uv, z_centre, n), t)
+        self.z_band = (z_centre - p.init_z_band / 2, z_centre + p.init_z_band / 2)
+
+    @property
+    def feature_offset(self) -> np.ndarray:
+        """(3,) the detector's feature point relative to H, in B (m): R_BH feature_H."""
+        return self.R_BH @ np.asarray(self.params.feature_H, float)
+
+    def _along_ray(self, uv: np.ndarray, z_centre: float, n: int) -> np.ndarray:
+        """(n, 3) hole positions whose feature point lies on the camera rays through ``uv``
+        (+ sigma_v pixel noise), H's z uniform in z_centre +- init_z_band / 2."""
+        p = self.params
         uvs = np.asarray(uv, float)[None] + self.rng.normal(0, p.sigma_v_px, (n, 2))
         o, d = self.camera.ray(uvs)
-        z = z_centre + self.rng.uniform(-p.init_z_band / 2, p.init_z_band / 2, n)
+        f = self.feature_offset
+        z = z_centre + f[2] + self.rng.uniform(-p.init_z_band / 2, p.init_z_band / 2, n)
         if np.any(np.abs(d[:, 2]) < 1e-9):
             raise ValueError("camera rays parallel to the z band: cannot initialise")
         s = (z - o[2]) / d[:, 2]
-        P = o[None] + s[:, None] * d
-        self.initialise(P, t)
-        self.z_band = (z_centre - p.init_z_band / 2, z_centre + p.init_z_band / 2)
+        return o[None] + s[:, None] * d - f[None]
 
     def initialise(self, positions: np.ndarray, t: float = 0.0) -> None:
         """Start from given sample positions (N, 3) m, zero velocity, equal weights."""
@@ -277,6 +320,10 @@ class ParticleFilter:
         # eq. 3: positions advance by velocity * dt; Gaussian noise on every component
         self.x[:, 0::2] += self.x[:, 1::2] * dt
         self.x += self.rng.normal(0, 1, self.x.shape) * np.asarray(p.sigma_x)
+        if p.max_speed is not None:
+            v = self.x[:, [1, 3]]
+            speed = np.linalg.norm(v, axis=1)
+            self.x[:, [1, 3]] = v * np.minimum(1.0, p.max_speed / np.maximum(speed, 1e-12))[:, None]
         p_I = self.x[:, 0::2].copy()
         out = p_I + self.rng.normal(0, 1, (n, 3)) * np.asarray(p.sigma_pp)
         active = np.arange(n)
@@ -307,26 +354,37 @@ class ParticleFilter:
         excess = np.maximum(res.distance - self.model.d_t, 0.0)
         ll = -0.5 * (excess / p.sigma_d) ** 2
         if wrench_O is not None:
+            w = np.asarray(wrench_O, float)
+            f = float(np.linalg.norm(w[:3]))
+            if p.max_force is not None and f > p.max_force:
+                w = w * (p.max_force / f)
             sig = np.array([p.sigma_force] * 3 + [p.sigma_torque] * 3)
-            ll = ll - 0.5 * np.sum(((res.wrench - np.asarray(wrench_O, float)[None]) / sig) ** 2, axis=1)
+            ll = ll - 0.5 * np.sum(((res.wrench - w[None]) / sig) ** 2, axis=1)
         return ll, res.cls
 
     def visual_log_likelihood(self, uv: np.ndarray, T_BO: np.ndarray) -> tuple[np.ndarray, int]:
         """(eq. 8 in logs without normalisation (N,), number of occluded samples): samples
         projecting within ``occlusion_px`` of the projected peg tip get 0 (likelihood 1)."""
         p = self.params
-        proj = self.camera.project(self.positions)
+        proj = self.camera.project(self.positions + self.feature_offset[None])
         ll = -0.5 * np.sum(((proj - np.asarray(uv, float)[None]) / p.sigma_v_px) ** 2, axis=1)
+        if p.clear_blob and self.blob_clear(uv, T_BO):
+            return np.where(np.isfinite(ll), ll, -np.inf), 0
         peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
         occluded = np.linalg.norm(proj - peg[None], axis=1) < p.occlusion_px
         ll = np.where(np.isfinite(ll), ll, -np.inf)
         ll[occluded] = 0.0
         return ll, int(occluded.sum())
 
+    def blob_clear(self, uv: np.ndarray, T_BO: np.ndarray) -> bool:
+        """The detection ``uv`` (2,) px lies farther than occlusion_px from the projected peg tip."""
+        peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
+        return bool(np.linalg.norm(np.asarray(uv, float) - peg) >= self.params.occlusion_px)
+
     def visible(self, T_BO: np.ndarray) -> np.ndarray:
         """(N,) bool: samples the camera would see (projection inside the image and at least
         ``occlusion_px`` from the projected peg tip)."""
-        proj = self.camera.project(self.positions)
+        proj = self.camera.project(self.positions + self.feature_offset[None])
         peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
         K = self.camera.K
         inside = np.isfinite(proj).all(axis=1) & (proj[:, 0] >= 0) & (proj[:, 0] < K.width) \
@@ -344,6 +402,12 @@ class ParticleFilter:
         p = self.params
         dt = max(float(t) - self.t, 0.0)
         self.t = float(t)
+        reinit = uv is not None and p.uses_visual and p.reinit_px is not None and self.z_band is not None \
+            and self.blob_clear(uv, T_BO) and self._far_from_all(uv, p.reinit_px)
+        if reinit:  # sensor resetting: keep the velocity estimate, redraw the positions
+            v = self.x[:, 1::2].mean(axis=0)  # the samples are equally weighted after resampling
+            self.x[:, 0::2] = self._along_ray(uv, 0.5 * sum(self.z_band), len(self.x))
+            self.x[:, 1::2] = v[None]
         n_bridge = self.propagate(dt, T_BO)
         log_w = np.zeros(len(self.x))
         n_invalid, n_occ = 0, 0
@@ -374,4 +438,10 @@ class ParticleFilter:
                           spread=np.sqrt(var[0::2]), n_eff=float(1.0 / np.sum(w ** 2)),
                           visual_used=visual_used, tactile_used=tactile_used, blob_lost=blob_lost,
                           n_occluded=n_occ, n_bridge=n_bridge, n_invalid=n_invalid,
-                          ms=(time.perf_counter() - t0) * 1e3)
+                          ms=(time.perf_counter() - t0) * 1e3, reinitialised=bool(reinit))
+
+    def _far_from_all(self, uv: np.ndarray, radius_px: float) -> bool:
+        """No sample's feature point projects within ``radius_px`` of ``uv``."""
+        proj = self.camera.project(self.positions + self.feature_offset[None])
+        d = np.linalg.norm(proj - np.asarray(uv, float)[None], axis=1)
+        return bool(np.all(~(d < radius_px)))

@@ -6,7 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
-from percept.perception.blob import BlobDetector, BlobParams
+from percept.perception.blob import BlobDetector, BlobParams, far_wall_point_H
+from percept.perception.contact_model import ContactModel, receptacle_mesh
 
 TOP = (110, 142, 189)    # lit top face of the blue block (RGB, as rendered)
 WALL = (50, 65, 87)      # shadowed far wall
@@ -71,5 +72,26 @@ def test_rendered_hole_is_detected_near_its_projection(part):
         truth = project_points_world(env.info().T_BH[:3, 3][None], c.T_BC, c.K)[0]
         uv = BlobDetector().detect(obs.images["dlr"].rgb)
         assert uv is not None and np.linalg.norm(uv - truth) < 6.0, (uv, truth)
+        # the far-wall point (from the CAD and the camera, no image) explains the rest:
+        # measured 0.6 / 1.4 px (benchmarks/blob.py)
+        T_BH = env.info().T_BH
+        f_H = far_wall_point_H(receptacle_mesh(env.part), ContactModel.from_part(env.part).voxmap, T_BH, c.T_BC[:3, 3])
+        wall = project_points_world((T_BH[:3, :3] @ f_H + T_BH[:3, 3])[None], c.T_BC, c.K)[0]
+        assert np.linalg.norm(uv - wall) < 2.5 < np.linalg.norm(uv - truth), (uv, wall, truth)
     finally:
         env.close()
+
+
+def test_far_wall_point_lies_on_the_far_wall_and_needs_an_oblique_view():
+    from percept.sim.parts import dlr
+
+    part = dlr.round_peg_round_hole()
+    mesh, vm = receptacle_mesh(part), ContactModel.from_part(part).voxmap
+    T_BH = np.eye(4)
+    T_BH[2, 3] = 0.07
+    f = far_wall_point_H(mesh, vm, T_BH, np.array([0.05, -0.65, 0.72]))  # the dlr_pf camera, from -y
+    assert f[1] > 0.025 and -0.06 < f[2] < 0.0 and abs(f[0]) < 0.01, f  # behind H (+y), below the rim
+    f2 = far_wall_point_H(mesh, vm, T_BH, np.array([0.65, 0.0, 0.72]))  # from +x: the -x wall
+    assert f2[0] < -0.025 and abs(f2[1]) < 0.01, f2
+    with pytest.raises(ValueError, match="no inner wall"):
+        far_wall_point_H(mesh, vm, T_BH, np.array([0.0, 0.0, 10.0]))  # straight down the axis, far away

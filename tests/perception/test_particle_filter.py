@@ -273,3 +273,78 @@ def test_clip_z_band_keeps_samples_in_the_initial_band(pf_part, pf_camera):
     for k in range(5):
         pf.step(0.2 * (k + 1), _peg(HOLE0 + [0.2, 0.0, 0.15]), None, uv=pf_camera.project(HOLE0[None])[0])
         assert np.all(np.abs(pf.positions[:, 2]) <= 5e-3 + 1e-12)
+
+
+def _two_clusters(pf_part, pf_camera, **kw):
+    """Half the samples under a peg hovering over A, half at B 120 mm away; blob at B."""
+    A, B = HOLE0, HOLE0 + [0.12, 0.0, 0.0]
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(n_samples=20, likelihood="visual", l_max=0,
+                                                                  sigma_pp=(0.0, 0.0, 0.0), **kw), seed=0)
+    pf.initialise(np.array([A] * 10 + [B] * 10))
+    return pf, _peg(A + [0.0, 0.0, 0.2]), pf_camera.project(B[None])[0]
+
+
+def test_clear_blob_is_not_explained_away_by_the_occlusion_rule(pf_part, pf_camera):
+    """The seed's rule gives samples under the peg likelihood 1 even when the hole is seen
+    elsewhere; with clear_blob a blob away from the peg counts against them."""
+    pf, peg, uv = _two_clusters(pf_part, pf_camera)
+    pf.step(0.2, peg, None, uv)
+    assert pf.weights[:10].sum() == pytest.approx(0.5, abs=0.01)  # seed: no information
+    pf, peg, uv = _two_clusters(pf_part, pf_camera, clear_blob=True)
+    assert pf.blob_clear(uv, peg)
+    pf.step(0.2, peg, None, uv)
+    assert pf.weights[:10].sum() < 1e-6
+    # a blob next to the projected peg is not clear: the occlusion rule still applies
+    assert not pf.blob_clear(pf_camera.project(HOLE0[None])[0], peg)
+
+
+def test_reinit_draws_the_samples_from_a_blob_none_of_them_explains(pf_part, pf_camera):
+    A, B = HOLE0, HOLE0 + [0.12, 0.0, 0.0]
+    peg = _peg(A + [0.0, 0.0, 0.2])
+    for reinit, expect, tol in ((None, A, 0.03), (50.0, B, 5e-3)):  # without: the tail of the cloud nearest B
+        pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(likelihood="visual", clear_blob=True,
+                                                                      reinit_px=reinit), seed=1)
+        pf.initialise_from_detection(pf_camera.project(A[None])[0], 0.0)
+        pf.x[:, 1] = 2e-3  # a velocity estimate the reset keeps
+        r = pf.step(0.2, peg, None, pf_camera.project(B[None])[0])
+        assert r.reinitialised == (reinit is not None)
+        assert np.linalg.norm(r.estimate[:2] - expect[:2]) < tol, (reinit, r.estimate)
+    assert np.allclose(pf.x[:, 1].mean(), 2e-3, atol=0.3e-3)
+
+
+def test_max_speed_bounds_the_sample_velocities(pf_part, pf_camera):
+    pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(likelihood="visual", max_speed=0.01), seed=2)
+    pf.initialise_from_detection(pf_camera.project(HOLE0[None])[0], 0.0)
+    pf.x[:, 1], pf.x[:, 3] = 0.05, -0.02
+    pf.step(0.2, _peg(HOLE0 + [0.2, 0.0, 0.15]), None, None)
+    assert np.all(np.hypot(pf.x[:, 1], pf.x[:, 3]) <= 0.01 + 1e-12)
+    with pytest.raises(ConfigError, match="max_speed"):
+        FilterParams(max_speed=0.0)
+
+
+def test_feature_point_shifts_the_projection_the_blob_is_compared_with(pf_part, pf_camera):
+    """A detector that reports a point 30 mm behind and below H: initialising from its blob
+    puts the samples at H only when the filter knows that offset."""
+    f = np.array([0.0, 0.03, -0.03])
+    uv = pf_camera.project((HOLE0 + f)[None])[0]
+    errs = {}
+    for feature in ((0.0, 0.0, 0.0), tuple(f)):
+        pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(likelihood="visual", feature_H=feature), seed=3)
+        pf.initialise_from_detection(uv, 0.0)
+        errs[feature] = np.linalg.norm(pf.positions.mean(axis=0)[:2] - HOLE0[:2])
+    assert errs[tuple(f)] < 2e-3 < 0.02 < errs[(0.0, 0.0, 0.0)]
+
+
+def test_max_force_caps_a_wedge_force_before_the_tactile_term(pf_part):
+    """A 600 N reading (a wedged peg) against the virtual model (<= k d_t = 50 N when valid):
+    capped, it ranks the samples like a 50 N reading in the same direction."""
+    T = _peg(HOLE0 + [0.0, 0.0, -0.02])
+    P = HOLE0 + np.random.default_rng(5).normal(0, 1e-3, (200, 3))
+    w_big = np.array([600.0, 0.0, 0.0, 0.0, 3.0, 0.0])
+    lls = {}
+    for cap, w in ((None, w_big), (50.0, w_big), (None, w_big / 12)):
+        pf = ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="tactile", max_force=cap), seed=0)
+        pf.initialise(P)
+        lls[(cap, w[0])] = pf.tactile_log_likelihood(T, w)[0]
+    assert np.allclose(lls[(50.0, 600.0)], lls[(None, 50.0)])
+    assert not np.allclose(lls[(None, 600.0)], lls[(None, 50.0)])
