@@ -14,6 +14,11 @@ controller's own calls (CPU, the networks on ``threads`` torch threads):
   median over episodes; and the success count.
 
     python benchmarks/control.py [--controllers ea_ctfvs end_to_end] [--tasks dsub_a1] [--episodes 3]
+    python benchmarks/control.py --controllers dlr_pf   # the DLR filter step alone
+
+``dlr_pf`` is not run in episodes here: its entry is the particle-filter step with 320 samples
+on one thread (``benchmarks/particle_filter.py``'s synthetic insertion on the three DLR pairs,
+pinned to one CPU): wall and CPU milliseconds per step in contact, and the rate that gives.
 """
 from __future__ import annotations
 
@@ -82,6 +87,30 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
         env.close()
 
 
+def dlr_filter_entry(samples: int = 320) -> dict:
+    """The dlr_pf entry: filter step ms with ``samples`` samples on one CPU (see the docstring;
+    run with OMP_NUM_THREADS=1 so that numpy's BLAS uses one thread too: reported)."""
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import particle_filter as pfb
+
+    keep = os.sched_getaffinity(0) if hasattr(os, "sched_setaffinity") else None
+    try:
+        if keep:
+            os.sched_setaffinity(0, {sorted(keep)[0]})
+        parts = {name: pfb.run(name, samples, 0) for name in pfb.PARTS}
+    finally:
+        if keep:
+            os.sched_setaffinity(0, keep)
+    keys = ("contact_ms_mean", "contact_cpu_ms_mean", "seated_cpu_ms_median", "hz_in_contact", "hz_in_contact_cpu",
+            "free_ms_median")
+    return {"samples": samples, "one_cpu": bool(keep), "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+            "per_part": {n: {k: v[k] for k in keys} for n, v in parts.items()},
+            "hz_in_contact_cpu_min": min(v["hz_in_contact_cpu"] for v in parts.values())}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", nargs="+", default=["ea_ctfvs", "end_to_end"])
@@ -91,6 +120,10 @@ def main() -> None:
     a = ap.parse_args()
     out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes}
     for c in a.controllers:
+        if c == "dlr_pf":
+            out[c] = dlr_filter_entry()
+            print(f"{c}: {json.dumps(out[c])}", flush=True)
+            continue
         runs = [run(c, t, a.perturb, e) for t in a.tasks for e in range(a.episodes)]
         ms: dict[str, list[float]] = {}
         for r in runs:

@@ -84,8 +84,7 @@ class DlrConfig:
     detector measures, :func:`percept.perception.blob.far_wall_point_H`, computed at the first
     detection from the told receptacle pose, the receptacle's CAD and the believed camera pose)
     or "origin" (the seed: the hole origin H). clear_blob, max_speed_mm_s (None: unbounded),
-    reinit_px (None: off), max_force (N, None: off): FilterParams.clear_blob / max_speed / reinit_px /
-    max_force."""
+    reinit_px (None: off): FilterParams.clear_blob / max_speed / reinit_px."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -125,7 +124,6 @@ class DlrConfig:
     clear_blob: bool = True
     max_speed_mm_s: float | None = 10.0
     reinit_px: float | None = 50.0
-    max_force: float | None = 50.0
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -202,7 +200,7 @@ class DlrParticleFilterController:
                               likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band,
                               sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
                               max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
-                              reinit_px=c.reinit_px, max_force=c.max_force)
+                              reinit_px=c.reinit_px)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))

@@ -80,11 +80,6 @@ class FilterParams:
     reinit_px: when a clear blob (as above) lies farther than this from every sample's
     projection, the samples are drawn anew along its ray (z band as at the start, velocity the
     current weighted mean): sensor resetting, beyond the seed (None: off).
-    max_force: N, a measured contact wrench whose force exceeds this is scaled down to it
-    (force and torque alike, the direction kept) before eq. 5 (None: never). In the valid
-    classes the virtual model's force is at most ``stiffness * d_t`` (50 N); hundreds of
-    newtons of a wedged peg (friction, which the model lacks) would otherwise pull the samples
-    into deep penetrations in the wedge's direction.
     """
 
     n_samples: int = 320
@@ -107,7 +102,6 @@ class FilterParams:
     clear_blob: bool = False
     max_speed: float | None = None
     reinit_px: float | None = None
-    max_force: float | None = None
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -118,8 +112,6 @@ class FilterParams:
             raise ConfigError(f"FilterParams.l_max must be a non-negative integer, got {self.l_max}")
         if self.max_speed is not None and not self.max_speed > 0:
             raise ConfigError(f"FilterParams.max_speed must be > 0 or None, got {self.max_speed}")
-        if self.max_force is not None and not self.max_force > 0:
-            raise ConfigError(f"FilterParams.max_force must be > 0 or None, got {self.max_force}")
         if self.reinit_px is not None and not self.reinit_px > 0:
             raise ConfigError(f"FilterParams.reinit_px must be > 0 or None, got {self.reinit_px}")
         if np.asarray(self.feature_H, float).shape != (3,):
@@ -355,9 +347,6 @@ class ParticleFilter:
         ll = -0.5 * (excess / p.sigma_d) ** 2
         if wrench_O is not None:
             w = np.asarray(wrench_O, float)
-            f = float(np.linalg.norm(w[:3]))
-            if p.max_force is not None and f > p.max_force:
-                w = w * (p.max_force / f)
             sig = np.array([p.sigma_force] * 3 + [p.sigma_torque] * 3)
             ll = ll - 0.5 * np.sum(((res.wrench - w[None]) / sig) ** 2, axis=1)
         return ll, res.cls

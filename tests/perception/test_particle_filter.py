@@ -334,17 +334,3 @@ def test_feature_point_shifts_the_projection_the_blob_is_compared_with(pf_part, 
         errs[feature] = np.linalg.norm(pf.positions.mean(axis=0)[:2] - HOLE0[:2])
     assert errs[tuple(f)] < 2e-3 < 0.02 < errs[(0.0, 0.0, 0.0)]
 
-
-def test_max_force_caps_a_wedge_force_before_the_tactile_term(pf_part):
-    """A 600 N reading (a wedged peg) against the virtual model (<= k d_t = 50 N when valid):
-    capped, it ranks the samples like a 50 N reading in the same direction."""
-    T = _peg(HOLE0 + [0.0, 0.0, -0.02])
-    P = HOLE0 + np.random.default_rng(5).normal(0, 1e-3, (200, 3))
-    w_big = np.array([600.0, 0.0, 0.0, 0.0, 3.0, 0.0])
-    lls = {}
-    for cap, w in ((None, w_big), (50.0, w_big), (None, w_big / 12)):
-        pf = ParticleFilter.for_part(pf_part, None, FilterParams(likelihood="tactile", max_force=cap), seed=0)
-        pf.initialise(P)
-        lls[(cap, w[0])] = pf.tactile_log_likelihood(T, w)[0]
-    assert np.allclose(lls[(50.0, 600.0)], lls[(None, 50.0)])
-    assert not np.allclose(lls[(None, 600.0)], lls[(None, 50.0)])
