@@ -134,6 +134,10 @@ class DlrConfig:
                      "timeout_s", "init_timeout_s", "blob_size_tol"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("max_speed_mm_s", "reinit_px"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")
         if self.blob_feature not in ("far_wall", "origin"):
             raise ConfigError(f"dlr_pf.blob_feature must be 'far_wall' or 'origin', got {self.blob_feature!r}")
         if int(self.start_step) != self.start_step or self.start_step < 1:

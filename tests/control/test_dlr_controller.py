@@ -34,6 +34,12 @@ def test_registered_and_config_errors_name_the_key(knowledge):
         make_controller("dlr_pf", knowledge, {"likelyhood": "visual"})
     with pytest.raises(ConfigError, match="blob"):
         make_controller("dlr_pf", knowledge, {"blob": {"hue": 3}})
+    with pytest.raises(ConfigError, match="blob_feature"):
+        make_controller("dlr_pf", knowledge, {"blob_feature": "rim"})
+    with pytest.raises(ConfigError, match="max_speed_mm_s"):
+        make_controller("dlr_pf", knowledge, {"max_speed_mm_s": -1.0})
+    with pytest.raises(ConfigError, match="reinit_px"):
+        make_controller("dlr_pf", knowledge, {"reinit_px": 0.0})
 
 
 def test_lost_blob_is_a_failed_episode_with_a_reason(knowledge):
