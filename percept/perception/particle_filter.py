@@ -11,7 +11,8 @@ Each step (:meth:`ParticleFilter.step`):
    bridge point is found it gets ``N(p_I, Sigma_p,p)``. (The seed's line 9 reads
    "C_III = invalid" in the extracted text; a bridge point is by definition a *valid*
    midpoint between an invalid pair, so we take it as "not invalid".) This pulls samples
-   into the narrow passage of the configuration space (the hole).
+   into the narrow passage of the configuration space (the hole). The class question goes to
+   :meth:`ContactModel.invalid` (coarse shell, nearest voxel, pruned: the seed's voxmap query).
 2. **weights** (Algorithm 2), in logs: tactile ``ln s_d + ln s_F`` (eqs. 4-6) and/or visual
    (eqs. 7-8), per the ``likelihood`` option.
 3. **estimate** = weighted mean (before resampling), then **systematic resampling**.
@@ -28,6 +29,12 @@ Visual: the blob centre (u, v) against the pinhole projection of each sample, Ga
 with ``sigma_v`` = 10 px and no normalisation, so that occluded samples (projection within
 ``occlusion_px`` of the projected peg tip D = O) get likelihood 1 and vision cannot lower
 them. No detection (a lost blob) skips the visual term and is reported in the step.
+
+Options beyond the seed (``FilterParams``; off by default, on in ``dlr_pf``): ``feature_H``
+(the point the detector actually measures, the far wall, instead of H), ``clear_blob`` (a
+blob away from the peg is not explained away by the occlusion rule), ``max_speed`` (a bound on
+the sample velocities), ``reinit_px`` (sensor resetting from a blob no sample explains),
+``miss_likelihood`` and ``clip_z_band``.
 """
 from __future__ import annotations
 
@@ -36,18 +43,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from percept.geometry.camera import Intrinsics, project_points_world
 from percept.perception.contact_model import INVALID, ContactModel
+# the sensors (re-exported: callers import them from here)
+from percept.perception.pf_sensors import FT_SITE_E, GRAVITY_B, PinholeCamera, contact_wrench_in_peg  # noqa: F401
 from percept.strict import ConfigError
 
 LIKELIHOODS = ("visual_tactile", "tactile", "visual")
-
-#: The wrist F/T sensor's site in frame E, m (``ft_site`` in percept/sim/robot.py): the
-#: measured torque is about this point.
-FT_SITE_E = (0.0, 0.0, 0.06)
-
-GRAVITY_B = np.array([0.0, 0.0, -9.81])
-
 
 @dataclass
 class FilterParams:
@@ -135,34 +136,6 @@ class FilterParams:
         return self.likelihood in ("visual_tactile", "tactile")
 
 
-@dataclass(frozen=True)
-class PinholeCamera:
-    """A fixed monocular camera: intrinsics and optical-frame pose T_BC (4, 4)."""
-
-    K: Intrinsics
-    T_BC: np.ndarray
-
-    @classmethod
-    def from_calib(cls, calib) -> "PinholeCamera":
-        """The camera an Observation's ``calib[name]`` (a CameraCalib) describes; it must be
-        world-mounted (the seed's eye-to-hand camera, T_BV = const)."""
-        if calib.mount != "world" or calib.T_BC is None:
-            raise ConfigError(f"the particle filter needs a fixed (world) camera, got mount {calib.mount!r}")
-        return cls(calib.K, np.asarray(calib.T_BC, float).copy())
-
-    def project(self, P_B: np.ndarray) -> np.ndarray:
-        """(N, 2) continuous pixel coordinates of world points (N, 3) (NaN behind)."""
-        return project_points_world(np.atleast_2d(P_B), self.T_BC, self.K)
-
-    def ray(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Camera centre (3,) and unit ray directions (N, 3) in B through pixels uv (N, 2)."""
-        uv = np.atleast_2d(np.asarray(uv, float))
-        d_C = np.stack([(uv[:, 0] - self.K.cx) / self.K.fx, (uv[:, 1] - self.K.cy) / self.K.fy,
-                        np.ones(len(uv))], axis=1)
-        d_B = d_C @ self.T_BC[:3, :3].T
-        return self.T_BC[:3, 3].copy(), d_B / np.linalg.norm(d_B, axis=1, keepdims=True)
-
-
 @dataclass
 class StepReport:
     """What one filter step did (SI; spread is the weighted std per axis before resampling).
@@ -207,26 +180,6 @@ def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:
         return np.full(len(log_w), 1.0 / len(log_w))
     w = np.exp(log_w - m)
     return w / w.sum()
-
-
-def contact_wrench_in_peg(wrench_E: np.ndarray, T_BE: np.ndarray, T_EO: np.ndarray, mass: float,
-                          com_O: np.ndarray, site_E: np.ndarray = FT_SITE_E) -> np.ndarray:
-    """The environment's wrench on the held peg, (6,) force N / torque Nm about O, frame O,
-    from the wrist reading ``Observation.wrench`` (frame E, torque about the sensor site).
-
-    The sensor reads the wrist's load on the hand: in quasi-static equilibrium it is minus
-    the peg's weight (``mass`` kg at ``com_O``) minus the contact wrench, so both are
-    undone here (free air gives zero)."""
-    w = np.asarray(wrench_E, float)
-    R_EB = np.asarray(T_BE, float)[:3, :3].T
-    s = np.asarray(site_E, float)
-    weight_E = mass * (R_EB @ GRAVITY_B)
-    com_E = T_EO[:3, :3] @ np.asarray(com_O, float) + T_EO[:3, 3]
-    F_E = -w[:3] - weight_E
-    M_site = -w[3:] - np.cross(com_E - s, weight_E)
-    M_O = M_site + np.cross(s - T_EO[:3, 3], F_E)  # about O's origin
-    R_OE = T_EO[:3, :3].T
-    return np.concatenate([R_OE @ F_E, R_OE @ M_O])
 
 
 class ParticleFilter:
