@@ -78,7 +78,13 @@ class DlrConfig:
     estimated floor); stall_s: at rest on the last segment this long but higher: ends as
     "stalled". release_lateral: while settling on the floor, the set-point's position across the
     hole axis follows the measured TCP (no lateral spring force, so no moment that keeps the peg
-    standing tilted on its edge; the rotational spring uprights it). timeout_s: give up. blob: detector settings
+    standing tilted on its edge; the rotational spring uprights it). release_in_hole_mm: on the
+    last path segment, once the tip is this far below the estimated opening, the same lateral
+    release holds for the rest of the descent (None: only on the floor): in the hole the walls
+    fix the peg's lateral position, and our impedance is centred at the TCP, 80 mm above the
+    tip, so a lateral set-point error e only tilts the peg (e / 80 mm rad: 1.7 mm of estimate lag
+    tilted a jammed peg 1.2 deg; the 0.1 mm clearance allows 0.15 deg) -- the seed's task-frame
+    compliance at the peg has no such coupling. timeout_s: give up. blob: detector settings
     (:class:`percept.perception.blob.BlobParams` fields).
     blob_feature: "far_wall" (the visual likelihood projects the far-wall point that the
     detector measures, :func:`percept.perception.blob.far_wall_point_H`, computed at the first
@@ -114,6 +120,7 @@ class DlrConfig:
     init_timeout_s: float = 2.0
     settle_s: float = 2.0
     release_lateral: bool = True
+    release_in_hole_mm: float | None = 5.0
     depth_tol_mm: float = 5.0
     stall_s: float = 5.0
     stop_speed: float = 0.001
@@ -134,7 +141,7 @@ class DlrConfig:
                      "timeout_s", "init_timeout_s", "blob_size_tol"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
-        for name in ("max_speed_mm_s", "reinit_px"):
+        for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm"):
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")
@@ -289,6 +296,8 @@ class DlrParticleFilterController:
             final = self.executor.index >= self.final_start
             phase = "path_final" if final else "path"
             self.target = step_toward(self.target, self.goal, self.dt, c.v_max, np.deg2rad(c.w_max_deg))
+            if final and c.release_in_hole_mm is not None and self._tip_H(obs)[2] <= -1e-3 * c.release_in_hole_mm:
+                self._release_lateral(obs)
             # End: the last frame commanded and the TCP at rest along the hole axis.
             z = float(self.up @ obs.T_BE[:3, 3])
             speed = np.inf if self._z_prev is None else abs(z - self._z_prev) / self.dt
@@ -297,13 +306,9 @@ class DlrParticleFilterController:
                 self._still_since = obs.t if self._still_since is None else self._still_since
                 still = obs.t - self._still_since
                 # tip height above the estimated floor (the estimate's told orientation)
-                tip_H = self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
-                at_floor = tip_H[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
+                at_floor = self._tip_H(obs)[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
                 if at_floor and c.release_lateral:
-                    # zero the lateral spring force: set-point across the axis = measured TCP
-                    d = obs.T_BE[:3, 3] - self.target[:3, 3]
-                    self.target = self.target.copy()
-                    self.target[:3, 3] += d - (self.up @ d) * self.up
+                    self._release_lateral(obs)
                 if at_floor and still >= c.settle_s:
                     phase, done = "done", True
                 elif still >= c.stall_s:
@@ -318,6 +323,17 @@ class DlrParticleFilterController:
                       force=_wave(c.force_amp, c.force_freq, t_mid),
                       torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid))
         return Action(cmd, phase, done)
+
+    def _tip_H(self, obs: Observation) -> np.ndarray:
+        """(3,) the measured peg tip relative to the estimated hole origin, hole axes (m)."""
+        return self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
+
+    def _release_lateral(self, obs: Observation) -> None:
+        """Zero the lateral spring force: the set-point's position across the hole axis = the
+        measured TCP (its orientation and its position along the axis stay commanded)."""
+        d = obs.T_BE[:3, 3] - self.target[:3, 3]
+        self.target = self.target.copy()
+        self.target[:3, 3] += d - (self.up @ d) * self.up
 
     def trace(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self._trace.items()}
