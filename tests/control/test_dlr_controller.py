@@ -62,3 +62,17 @@ def test_missing_camera_is_a_clear_error(knowledge):
     ctrl = make_controller("dlr_pf", knowledge, {"camera": "top"})
     with pytest.raises(ConfigError, match="top"):
         ctrl.reset(_obs(0.0, np.zeros((120, 160, 3), np.uint8)))
+
+
+def test_lateral_release_keeps_the_axial_set_point_and_orientation(knowledge):
+    """_release_lateral (on the floor, and from release_in_hole_mm below the opening on): the
+    set-point's position across the hole axis becomes the measured TCP's, nothing else moves."""
+    ctrl = make_controller("dlr_pf", knowledge, {})
+    ctrl.reset(_obs(0.0, np.zeros((120, 160, 3), np.uint8)))
+    R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    ctrl.target = make_pose(R, [0.010, -0.004, 0.030])
+    obs = _obs(0.0, np.zeros((120, 160, 3), np.uint8))
+    obs.T_BE = make_pose(np.eye(3), [0.012, -0.001, 0.045])
+    ctrl._release_lateral(obs)
+    assert np.allclose(ctrl.target[:3, 3], [0.012, -0.001, 0.030])
+    assert np.allclose(ctrl.target[:3, :3], R)
