@@ -19,7 +19,18 @@ seed 002) the entry comes from ``benchmarks/hybrid_vs.py`` on their own task ``r
 per frame (U-Net + ring features, the controller's trace), alignment steps to converge
 (median, 0.1 mm / 0.1 deg) and the true alignment error before insertion.
 
+
+``dlr_pf`` is not run in episodes here: its entry is the particle-filter step with 320 samples
+on one thread (``benchmarks/particle_filter.py``'s synthetic insertion on the three DLR pairs,
+pinned to one CPU): wall and CPU milliseconds per step in contact, and the rate that gives.
+
+The Insert-One controllers (``insert_one``, ``insert_one_dc``, ``insert_one_wo_ics``, seed 000)
+take their entry from ``benchmarks/insert_one.py`` on amp15 from the table at a 30 deg offset
+(``--tasks`` / ``--perturb`` do not apply): tracker ms per frame, its error in the loop against
+ground truth (table / in hand), controller ms per step without the tracker.
+
     python benchmarks/control.py [--controllers ea_ctfvs end_to_end hybrid_vs] [--tasks dsub_a1] [--episodes 3]
+    python benchmarks/control.py --controllers dlr_pf insert_one   # the DLR filter step; Insert-One in the loop
 """
 from __future__ import annotations
 
@@ -107,6 +118,44 @@ def hybrid_vs_entry(controller: str, episodes: int) -> dict:
             "align_pos_mm_median": s["align_pos_mm_median"], "align_angle_deg_median": s["align_angle_deg_median"]}
 
 
+def dlr_filter_entry(samples: int = 320) -> dict:
+    """The dlr_pf entry: filter step ms with ``samples`` samples on one CPU (see the docstring;
+    run with OMP_NUM_THREADS=1 so that numpy's BLAS uses one thread too: reported)."""
+    import os
+    import sys
+
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import particle_filter as pfb
+
+    keep = os.sched_getaffinity(0) if hasattr(os, "sched_setaffinity") else None
+    try:
+        if keep:
+            os.sched_setaffinity(0, {sorted(keep)[0]})
+        parts = {name: pfb.run(name, samples, 0) for name in pfb.PARTS}
+    finally:
+        if keep:
+            os.sched_setaffinity(0, keep)
+    keys = ("contact_ms_mean", "contact_cpu_ms_mean", "seated_cpu_ms_median", "hz_in_contact", "hz_in_contact_cpu",
+            "free_ms_median")
+    return {"samples": samples, "one_cpu": bool(keep), "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+            "per_part": {n: {k: v[k] for k in keys} for n, v in parts.items()},
+            "hz_in_contact_cpu_min": min(v["hz_in_contact_cpu"] for v in parts.values())}
+
+
+INSERT_ONE = ("insert_one", "insert_one_dc", "insert_one_wo_ics")
+
+
+def insert_one_entry(controller: str, episodes: int) -> dict:
+    """The seed-000 figures of ``controller`` from benchmarks/insert_one.py (amp15, table, 30 deg)."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("io_bench", Path(__file__).with_name("insert_one.py"))
+    iob = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(iob)
+    return iob.summarize([iob.run(controller, "amp15", iob.DEFAULT_PERTURB, e) for e in range(episodes)])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--controllers", nargs="+", default=["ea_ctfvs", "end_to_end", "hybrid_vs"])
@@ -118,6 +167,12 @@ def main() -> None:
     for c in a.controllers:
         if c in HVS:
             out[c] = hybrid_vs_entry(c, a.episodes)
+            print(f"{c}: {json.dumps(out[c])}", flush=True)
+            continue
+        if c in INSERT_ONE:
+            out[c] = insert_one_entry(c, a.episodes)
+        elif c == "dlr_pf":
+            out[c] = dlr_filter_entry()
             print(f"{c}: {json.dumps(out[c])}", flush=True)
             continue
         runs = [run(c, t, a.perturb, e) for t in a.tasks for e in range(a.episodes)]

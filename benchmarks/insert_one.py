@@ -102,29 +102,36 @@ def _stats(v) -> dict | None:
     return {"median": round(float(np.median(v)), 3), "p90": round(float(np.percentile(v, 90)), 3), "n": int(v.size)}
 
 
+DEFAULT_PERTURB = "insert_one_table1:yaw_p30"
+
+
+def summarize(runs: list[dict]) -> dict:
+    """The JSON entry of one task's episodes (see the module docstring)."""
+    res = {"episodes": len(runs), "successes": sum(r["success"] for r in runs),
+           "failures": [r["failure"] for r in runs if r["failure"]],
+           "tracker_ms_per_frame": _stats([x for r in runs for x in r["track_ms"][1:]]),
+           "reset_ms (table initialisation)": _stats([r["reset_ms"] for r in runs]),
+           "controller_ms_per_step_without_tracker": _stats([x for r in runs for x in r["step_ms"]]),
+           "alignment_iterations_median": float(np.median([r["iterations"] for r in runs])),
+           "final_e_c_median": _stats([r["final_e_c"] for r in runs if r["final_e_c"] is not None])}
+    for where in ("table", "hand"):
+        e = np.array([x for r in runs for x in r["errs"][where]]).reshape(-1, 2)
+        res[f"tracker_err_{where}_mm"] = _stats(e[:, 0])
+        res[f"tracker_err_{where}_deg"] = _stats(e[:, 1])
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--controller", default="insert_one")
     ap.add_argument("--tasks", nargs="+", default=["amp15", "nema_1_15", "spur_gear_shaft"])
-    ap.add_argument("--perturb", default="insert_one_table1:yaw_p30")
+    ap.add_argument("--perturb", default=DEFAULT_PERTURB)
     ap.add_argument("--episodes", type=int, default=2)
     a = ap.parse_args()
     out: dict = {"controller": a.controller, "perturb": a.perturb, "episodes_per_task": a.episodes}
     for task in a.tasks:
-        runs = [run(a.controller, task, a.perturb, e) for e in range(a.episodes)]
-        res = {"episodes": len(runs), "successes": sum(r["success"] for r in runs),
-               "failures": [r["failure"] for r in runs if r["failure"]],
-               "tracker_ms_per_frame": _stats([x for r in runs for x in r["track_ms"][1:]]),
-               "reset_ms (table initialisation)": _stats([r["reset_ms"] for r in runs]),
-               "controller_ms_per_step_without_tracker": _stats([x for r in runs for x in r["step_ms"]]),
-               "alignment_iterations_median": float(np.median([r["iterations"] for r in runs])),
-               "final_e_c_median": _stats([r["final_e_c"] for r in runs if r["final_e_c"] is not None])}
-        for where in ("table", "hand"):
-            e = np.array([x for r in runs for x in r["errs"][where]]).reshape(-1, 2)
-            res[f"tracker_err_{where}_mm"] = _stats(e[:, 0])
-            res[f"tracker_err_{where}_deg"] = _stats(e[:, 1])
-        out[task] = res
-        print(f"{task}: {json.dumps(res)}", file=sys.stderr, flush=True)
+        out[task] = summarize([run(a.controller, task, a.perturb, e) for e in range(a.episodes)])
+        print(f"{task}: {json.dumps(out[task])}", file=sys.stderr, flush=True)
     print(json.dumps(out))
 
 

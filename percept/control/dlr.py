@@ -52,7 +52,8 @@ from percept.sim.observation import Command, Observation
 from percept.strict import ConfigError
 
 TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
-              "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff")
+              "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff", "vel_x_mm_s", "vel_y_mm_s",
+              "reinit")
 
 
 @dataclass
@@ -77,8 +78,19 @@ class DlrConfig:
     estimated floor); stall_s: at rest on the last segment this long but higher: ends as
     "stalled". release_lateral: while settling on the floor, the set-point's position across the
     hole axis follows the measured TCP (no lateral spring force, so no moment that keeps the peg
-    standing tilted on its edge; the rotational spring uprights it). timeout_s: give up. blob: detector settings
-    (:class:`percept.perception.blob.BlobParams` fields)."""
+    standing tilted on its edge; the rotational spring uprights it). release_in_hole_mm: on the
+    last path segment, once the tip is this far below the estimated opening, the same lateral
+    release holds for the rest of the descent (None: only on the floor): in the hole the walls
+    fix the peg's lateral position, and our impedance is centred at the TCP, 80 mm above the
+    tip, so a lateral set-point error e only tilts the peg (e / 80 mm rad: 1.7 mm of estimate lag
+    tilted a jammed peg 1.2 deg; the 0.1 mm clearance allows 0.15 deg) -- the seed's task-frame
+    compliance at the peg has no such coupling. timeout_s: give up. blob: detector settings
+    (:class:`percept.perception.blob.BlobParams` fields).
+    blob_feature: "far_wall" (the visual likelihood projects the far-wall point that the
+    detector measures, :func:`percept.perception.blob.far_wall_point_H`, computed at the first
+    detection from the told receptacle pose, the receptacle's CAD and the believed camera pose)
+    or "origin" (the seed: the hole origin H). clear_blob, max_speed_mm_s (None: unbounded),
+    reinit_px (None: off): FilterParams.clear_blob / max_speed / reinit_px."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -108,12 +120,17 @@ class DlrConfig:
     init_timeout_s: float = 2.0
     settle_s: float = 2.0
     release_lateral: bool = True
+    release_in_hole_mm: float | None = 5.0
     depth_tol_mm: float = 5.0
     stall_s: float = 5.0
     stop_speed: float = 0.001
     timeout_s: float = 55.0
     seed: int = 0
     blob: dict = field(default_factory=dict)
+    blob_feature: str = "far_wall"
+    clear_blob: bool = True
+    max_speed_mm_s: float | None = 10.0
+    reinit_px: float | None = 50.0
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -124,6 +141,12 @@ class DlrConfig:
                      "timeout_s", "init_timeout_s", "blob_size_tol"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")
+        if self.blob_feature not in ("far_wall", "origin"):
+            raise ConfigError(f"dlr_pf.blob_feature must be 'far_wall' or 'origin', got {self.blob_feature!r}")
         if int(self.start_step) != self.start_step or self.start_step < 1:
             raise ConfigError(f"dlr_pf.start_step must be a positive integer, got {self.start_step}")
 
@@ -173,12 +196,22 @@ class DlrParticleFilterController:
     def _filter(self, obs: Observation):
         """The filter, built at the first detection (the contact model's voxel map takes
         seconds to build the first time in a process; an episode without a blob skips it)."""
+        from percept.perception.blob import far_wall_point_H
+        from percept.perception.contact_model import ContactModel, receptacle_mesh
         from percept.perception.particle_filter import FilterParams, ParticleFilter
 
         c = self.cfg
         sv = 1e-3 * c.sigma_velocity_mm_s
+        feature = (0.0, 0.0, 0.0)
+        if c.blob_feature == "far_wall":
+            vm = ContactModel.from_part(self.part).voxmap  # cached: the filter's own model below
+            feature = tuple(float(v) for v in far_wall_point_H(receptacle_mesh(self.part), vm, obs.T_BH_prior,
+                                                                 self.cam.T_BC[:3, 3]))
         params = FilterParams(n_samples=c.n_samples, sigma_v_px=c.sigma_v_px, occlusion_px=c.occlusion_px,
-                              likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band, sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0))
+                              likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band,
+                              sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
+                              max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
+                              reinit_px=c.reinit_px)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
@@ -239,7 +272,8 @@ class DlrParticleFilterController:
         est, spr = rep.estimate, rep.spread
         self.last.update(est_x_mm=1e3 * est[0], est_y_mm=1e3 * est[1], est_z_mm=1e3 * est[2],
                          spread_x_mm=1e3 * spr[0], spread_y_mm=1e3 * spr[1], spread_z_mm=1e3 * spr[2],
-                         filter_ms=rep.ms, n_eff=rep.n_eff)
+                         filter_ms=rep.ms, n_eff=rep.n_eff, vel_x_mm_s=1e3 * rep.velocity[0],
+                         vel_y_mm_s=1e3 * rep.velocity[1], reinit=float(rep.reinitialised))
         if self.n_filter >= c.start_step:
             T_BC_hat = make_pose(self.R_BH, est)
             st = self.executor.step(T_BC_hat, T_BO)
@@ -262,6 +296,8 @@ class DlrParticleFilterController:
             final = self.executor.index >= self.final_start
             phase = "path_final" if final else "path"
             self.target = step_toward(self.target, self.goal, self.dt, c.v_max, np.deg2rad(c.w_max_deg))
+            if final and c.release_in_hole_mm is not None and self._tip_H(obs)[2] <= -1e-3 * c.release_in_hole_mm:
+                self._release_lateral(obs)
             # End: the last frame commanded and the TCP at rest along the hole axis.
             z = float(self.up @ obs.T_BE[:3, 3])
             speed = np.inf if self._z_prev is None else abs(z - self._z_prev) / self.dt
@@ -270,13 +306,9 @@ class DlrParticleFilterController:
                 self._still_since = obs.t if self._still_since is None else self._still_since
                 still = obs.t - self._still_since
                 # tip height above the estimated floor (the estimate's told orientation)
-                tip_H = self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
-                at_floor = tip_H[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
+                at_floor = self._tip_H(obs)[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
                 if at_floor and c.release_lateral:
-                    # zero the lateral spring force: set-point across the axis = measured TCP
-                    d = obs.T_BE[:3, 3] - self.target[:3, 3]
-                    self.target = self.target.copy()
-                    self.target[:3, 3] += d - (self.up @ d) * self.up
+                    self._release_lateral(obs)
                 if at_floor and still >= c.settle_s:
                     phase, done = "done", True
                 elif still >= c.stall_s:
@@ -291,6 +323,17 @@ class DlrParticleFilterController:
                       force=_wave(c.force_amp, c.force_freq, t_mid),
                       torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid))
         return Action(cmd, phase, done)
+
+    def _tip_H(self, obs: Observation) -> np.ndarray:
+        """(3,) the measured peg tip relative to the estimated hole origin, hole axes (m)."""
+        return self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
+
+    def _release_lateral(self, obs: Observation) -> None:
+        """Zero the lateral spring force: the set-point's position across the hole axis = the
+        measured TCP (its orientation and its position along the axis stay commanded)."""
+        d = obs.T_BE[:3, 3] - self.target[:3, 3]
+        self.target = self.target.copy()
+        self.target[:3, 3] += d - (self.up @ d) * self.up
 
     def trace(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self._trace.items()}

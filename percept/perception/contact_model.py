@@ -30,8 +30,9 @@ the cameras see, ``PartBody.visuals``), not from the physics primitives. The she
 only points up to ``max_height`` above the peg tip (default: hole depth + 10 mm); higher
 points cannot reach the receptacle unless the tip is already far past an invalid depth.
 A second, coarser shell (6 mm) serves the class-only evaluations of the bridge test
-(``coarse=True``): they only ask whether a penetration reaches ``d_t`` = 2 mm, and they
-are ten of the eleven contact evaluations of a filter step.
+(``invalid``): they only ask whether a penetration reaches ``d_t`` = 2 mm, and they
+are ten of the eleven contact evaluations of a filter step. The maps and shells are built
+in :mod:`percept.perception.voxmap`.
 """
 from __future__ import annotations
 
@@ -41,7 +42,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import trimesh
-from scipy import ndimage
+
+# the two representations and their builders (re-exported: callers import them from here)
+from percept.perception.voxmap import PointShell, VoxelMap, build_point_shell, build_voxel_map  # noqa: F401
 
 NO_CONTACT, CONTACT, INVALID = 0, 1, 2
 
@@ -49,191 +52,7 @@ NO_CONTACT, CONTACT, INVALID = 0, 1, 2
 FAR = 1.0
 
 #: Lookups per chunk in :meth:`ContactModel.evaluate` (cache-sized temporaries).
-CHUNK_POINTS = 16384
-
-
-@dataclass(frozen=True)
-class VoxelMap:
-    """Signed distance of a solid sampled on a regular grid.
-
-    sdf: (nx, ny, nz) float32, metres, > 0 outside the solid, < 0 inside.
-    origin: (3,) position of voxel (0, 0, 0)'s centre in the solid's frame, metres.
-    pitch: voxel edge, metres.
-    """
-
-    sdf: np.ndarray
-    origin: np.ndarray
-    pitch: float
-
-    @property
-    def lo(self) -> np.ndarray:
-        """(3,) lowest point where trilinear lookup is defined (first voxel centre)."""
-        return self.origin
-
-    @property
-    def hi(self) -> np.ndarray:
-        """(3,) highest point where trilinear lookup is defined (last voxel centre)."""
-        return self.origin + (np.array(self.sdf.shape) - 1) * self.pitch
-
-    def lookup(self, p: np.ndarray) -> np.ndarray:
-        """Trilinear signed distance at points ``p`` (..., 3) in the solid's frame (m).
-        Points outside the grid read the nearest border value (the grid's ``margin``
-        beyond the solid: free space, no penetration). float32, shape ``p.shape[:-1]``."""
-        g = (np.asarray(p, np.float32) - self.origin.astype(np.float32)) / np.float32(self.pitch)
-        return self.lookup_grid(*(np.ascontiguousarray(g[..., k]) for k in range(3)))
-
-    def lookup_grid(self, gx: np.ndarray, gy: np.ndarray, gz: np.ndarray) -> np.ndarray:
-        """:meth:`lookup` at grid coordinates (voxel units from voxel (0, 0, 0)'s centre),
-        one float32 array per axis, all of one shape (separate contiguous arrays: strided
-        views of an (..., 3) array make every elementwise pass slower); they are clipped
-        and overwritten with the fractions in place."""
-        n = self.sdf.shape
-        sy, sx = n[2], n[1] * n[2]
-        base = None
-        for g, nk, stride in ((gx, n[0], sx), (gy, n[1], sy), (gz, n[2], 1)):
-            np.clip(g, 0, np.float32(nk - 1.0001), out=g)
-            i = g.astype(np.intp)  # floor: g >= 0; intp so take() need not convert
-            g -= i  # the fraction, float32 in place
-            if stride != 1:
-                i *= stride
-            base = i if base is None else base + i
-        flat = self.sdf.reshape(-1)
-
-        def edge(off):  # interpolate along z (adjacent in memory); shifted views, no index sums
-            v0 = flat[off:].take(base)
-            return v0 + gz * (flat[off + 1:].take(base) - v0)
-
-        c00, c01 = edge(0), edge(sy)
-        c10, c11 = edge(sx), edge(sx + sy)
-        c0 = c00 + gy * (c01 - c00)
-        c1 = c10 + gy * (c11 - c10)
-        return c0 + gx * (c1 - c0)
-
-
-@dataclass(frozen=True)
-class PointShell:
-    """Points on a body's surface with inward unit normals, in the body frame.
-
-    points: (P, 3) metres. normals_in: (P, 3) unit vectors pointing into the body.
-    """
-
-    points: np.ndarray
-    normals_in: np.ndarray
-
-
-# --------------------------------------------------------------------------- building
-def _point_triangle_distance(P: np.ndarray, A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """(M, T) Euclidean distance from points P (M, 3) to triangles (A, B, C) (T, 3) each."""
-    AB, BC, CA = B - A, C - B, A - C
-    n = np.cross(AB, -CA)
-    nn = np.linalg.norm(n, axis=1)
-    nhat = n / np.maximum(nn, 1e-30)[:, None]
-    PA = P[:, None, :] - A[None]
-    PB = P[:, None, :] - B[None]
-    PC = P[:, None, :] - C[None]
-    plane = np.einsum("mtk,tk->mt", PA, nhat)
-    inside = ((np.einsum("mtk,tk->mt", np.cross(AB[None], PA), n) >= 0)
-              & (np.einsum("mtk,tk->mt", np.cross(BC[None], PB), n) >= 0)
-              & (np.einsum("mtk,tk->mt", np.cross(CA[None], PC), n) >= 0)
-              & (nn[None] > 1e-20))
-
-    def seg(Q, E):
-        t = np.clip(np.einsum("mtk,tk->mt", Q, E) / np.maximum(np.einsum("tk,tk->t", E, E), 1e-30), 0, 1)
-        return np.linalg.norm(Q - t[..., None] * E[None], axis=2)
-
-    d_edge = np.minimum(np.minimum(seg(PA, AB), seg(PB, BC)), seg(PC, CA))
-    return np.where(inside, np.abs(plane), d_edge)
-
-
-def _occupancy(mesh: trimesh.Trimesh, xs: np.ndarray, ys: np.ndarray, zs: np.ndarray) -> np.ndarray:
-    """(nx, ny, nz) bool: voxel centres inside the watertight ``mesh``, by ray parity along
-    +z per (x, y) column (exact away from the surface, no ray library needed)."""
-    tri = mesh.triangles
-    A, B, C = tri[:, 0], tri[:, 1], tri[:, 2]
-    # Projected (xy) edge functions; vertical triangles (zero projected area) never cross.
-    det = (B[:, 0] - A[:, 0]) * (C[:, 1] - A[:, 1]) - (C[:, 0] - A[:, 0]) * (B[:, 1] - A[:, 1])
-    keep = np.abs(det) > 1e-14
-    A, B, C, det = A[keep], B[keep], C[keep], det[keep]
-    # Jitter the columns by an irrational fraction of a micrometre so no ray grazes an edge.
-    X, Y = np.meshgrid(xs + 1.37e-7, ys + 2.71e-7, indexing="ij")
-    cols = np.stack([X.ravel(), Y.ravel()], axis=1)
-    occ = np.zeros((len(xs) * len(ys), len(zs)), bool)
-    for s in range(0, len(cols), 4096):
-        c = cols[s:s + 4096]
-        px, py = c[:, 0:1] - A[None, :, 0], c[:, 1:2] - A[None, :, 1]
-        l1 = (px * (C[:, 1] - A[:, 1]) - py * (C[:, 0] - A[:, 0])) / det
-        l2 = (py * (B[:, 0] - A[:, 0]) - px * (B[:, 1] - A[:, 1])) / det
-        hit = (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
-        zc = A[:, 2] + l1 * (B[:, 2] - A[:, 2]) + l2 * (C[:, 2] - A[:, 2])
-        zc = np.where(hit, zc, -np.inf)
-        # crossings above each voxel centre: odd = inside
-        above = (zc[:, :, None] > zs[None, None, :]).sum(axis=1)
-        occ[s:s + 4096] = (above % 2) == 1
-    return occ.reshape(len(xs), len(ys), len(zs))
-
-
-def build_voxel_map(mesh: trimesh.Trimesh, pitch: float = 1e-3, margin: float = 6e-3,
-                    band: float = 4e-3, block: int = 8) -> VoxelMap:
-    """Signed-distance voxel map of a watertight mesh (its frame, metres).
-
-    Exact point-to-triangle distances within ``band`` of the surface (triangles culled
-    per ``block``^3 voxel block by their bounds), the Euclidean distance transform of the
-    occupancy beyond it (only ever compared with thresholds of a few mm). The grid covers
-    the mesh bounds plus ``margin``.
-    """
-    if not mesh.is_watertight:
-        raise ValueError("voxel map needs a watertight mesh (sign comes from ray parity)")
-    lo, hi = mesh.bounds[0] - margin, mesh.bounds[1] + margin
-    n = np.ceil((hi - lo) / pitch).astype(int) + 1
-    xs, ys, zs = (lo[k] + pitch * np.arange(n[k]) for k in range(3))
-    occ = _occupancy(mesh, xs, ys, zs)
-    edt = np.where(occ, -ndimage.distance_transform_edt(occ, sampling=pitch),
-                   ndimage.distance_transform_edt(~occ, sampling=pitch))
-    sdf = edt.copy()
-    tri = mesh.triangles
-    tlo, thi = tri.min(axis=1), tri.max(axis=1)
-    for i in range(0, n[0], block):
-        for j in range(0, n[1], block):
-            for k in range(0, n[2], block):
-                sl = (slice(i, i + block), slice(j, j + block), slice(k, k + block))
-                if np.all(np.abs(edt[sl]) > band + 2 * pitch):
-                    continue  # the whole block is far from the surface
-                blo = np.array([xs[i], ys[j], zs[k]]) - band
-                bhi = np.array([xs[min(i + block, n[0]) - 1], ys[min(j + block, n[1]) - 1],
-                                zs[min(k + block, n[2]) - 1]]) + band
-                cand = np.all((thi >= blo) & (tlo <= bhi), axis=1)
-                if not cand.any():
-                    continue
-                X, Y, Z = np.meshgrid(xs[sl[0]], ys[sl[1]], zs[sl[2]], indexing="ij")
-                P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
-                t = tri[cand]
-                d = _point_triangle_distance(P, t[:, 0], t[:, 1], t[:, 2]).min(axis=1).reshape(X.shape)
-                near = d < band
-                blk = sdf[sl]
-                blk[near] = np.where(occ[sl][near], -d[near], d[near])
-    return VoxelMap(sdf.astype(np.float32), lo.astype(np.float64), float(pitch))
-
-
-def build_point_shell(mesh: trimesh.Trimesh, spacing: float = 3e-3, max_height: float | None = None,
-                      seed: int = 0) -> PointShell:
-    """Point shell of a body mesh: about one point per ``spacing``-sized cell of its surface
-    (dense surface samples, one kept per cell, the one nearest the cell centre), with the
-    inward face normal; points above ``max_height`` (body z, m) dropped. Deterministic."""
-    count = int(np.ceil(mesh.area / (spacing / 4) ** 2))
-    pts, face = trimesh.sample.sample_surface(mesh, count, seed=seed)
-    pts = np.asarray(pts)
-    normals = -np.asarray(mesh.face_normals)[face]
-    if max_height is not None:
-        keep = pts[:, 2] <= max_height
-        pts, normals = pts[keep], normals[keep]
-    cell = np.floor(pts / spacing).astype(np.int64)
-    off = np.linalg.norm(pts - (cell + 0.5) * spacing, axis=1)
-    order = np.lexsort((off, cell[:, 2], cell[:, 1], cell[:, 0]))
-    c = cell[order]
-    first = np.ones(len(c), bool)
-    first[1:] = np.any(c[1:] != c[:-1], axis=1)
-    sel = order[first]
-    return PointShell(pts[sel].copy(), normals[sel].copy())
+CHUNK_POINTS = 65536
 
 
 # --------------------------------------------------------------------------- the model
@@ -268,6 +87,7 @@ class ContactModel:
         # torque lever of each point's unit force about O: s_j x n_j (P, 3)
         self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
         self._normals = shell.normals_in.astype(np.float32)
+        self._lip = voxmap.lipschitz()
 
     @classmethod
     def from_part(cls, part, stiffness: float = 25000.0, d_t: float = 2e-3, pitch: float = 1e-3,
@@ -289,50 +109,127 @@ class ContactModel:
         d = np.asarray(distance)
         return np.where(d < 0, NO_CONTACT, np.where(d < self.d_t, CONTACT, INVALID)).astype(np.int8)
 
+    def _shell_in_grid(self, shell: PointShell, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None):
+        """Shell points and candidate shifts in grid units: (qg (P_sel, 3) float32 of the
+        points that fall in the grid for at least one candidate, their indices (P_sel,), cg
+        (N, 3) float32): the lookup of point j for candidate i is at ``qg_j - cg_i``."""
+        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
+        T_BO = np.asarray(T_BO, float)
+        q = (shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
+        c = p_BH @ R_BH
+        vm = self.voxmap
+        sel = np.all((q >= vm.lo + c.min(0)) & (q <= vm.hi + c.max(0)), axis=1)
+        idx = np.nonzero(sel)[0]
+        inv = np.float32(1.0 / vm.pitch)
+        return ((q[idx] - vm.origin) * inv).astype(np.float32), idx, (c * inv).astype(np.float32)
+
+    def _bounds(self, qg: np.ndarray, cg: np.ndarray):
+        """For the pruning: (perm (P,), the points by their lookup s0 at the candidates' mean
+        shift, ascending; s0 (P,) m in that order; r (N,) m, each candidate's distance from
+        the mean; order (N,), the candidates by r). Candidate i's lookup of point j is at
+        least ``s0_j - L r_i`` (L: :meth:`VoxelMap.lipschitz`), so the points that can matter
+        for a chunk of candidates are a prefix of ``perm``."""
+        cm = cg.mean(axis=0)
+        s0 = self.voxmap.lookup_grid(*(np.ascontiguousarray(qg[:, k] - cm[k]) for k in range(3)))
+        perm = np.argsort(s0, kind="stable")
+        r = np.linalg.norm(cg - cm, axis=1) * self.voxmap.pitch
+        return perm, s0[perm], r, np.argsort(r, kind="stable")
+
     def evaluate(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None,
-                 wrench: bool = True, coarse: bool = False) -> ContactResult:
+                 wrench: bool = True, coarse: bool = False, prune: bool = False) -> ContactResult:
         """Contact distance, class and (optionally) virtual wrench for one peg pose and N
         hole positions.
 
         T_BO: (4, 4) peg pose in B. p_BH: (N, 3) candidate hole origins in B, m.
         R_BH: (3, 3) hole orientation shared by all candidates (identity if None).
         coarse: use the coarse shell (class and distance only; no wrench).
+        prune: skip, per chunk of candidates, the shell points that cannot penetrate any of
+        them (their lookup at the candidates' mean shift exceeds the Lipschitz bound times the
+        chunk's largest distance from the mean). The classes and wrenches are unchanged; for a
+        candidate out of contact the distance is then only an upper bound (still < 0) of the
+        true one. The filter's tactile likelihood uses it (where the samples are a few mm
+        apart, the points more than a few mm from the receptacle drop out).
         """
         shell = self.coarse_shell if coarse else self.shell
         wrench = wrench and not coarse
         p_BH = np.atleast_2d(np.asarray(p_BH, float))
         N = p_BH.shape[0]
-        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
-        T_BO = np.asarray(T_BO, float)
-        # shell in H up to the per-candidate shift: q_j - c_i
-        q = (shell.points @ T_BO[:3, :3].T + T_BO[:3, 3]) @ R_BH
-        c = p_BH @ R_BH
-        vm = self.voxmap
-        # Keep only shell points that fall in the grid for at least one candidate.
-        sel = np.all((q >= vm.lo + c.min(0)) & (q <= vm.hi + c.max(0)), axis=1)
         distance = np.full(N, -FAR)
         W = np.zeros((N, 6)) if wrench else None
-        if sel.any():
-            idx = np.nonzero(sel)[0]
-            inv = np.float32(1.0 / vm.pitch)
-            qg = ((q[idx] - vm.origin) * inv).astype(np.float32)
-            cg = (c * inv).astype(np.float32)
-            nrm, lev = self._normals[idx], self._lever[idx]
-            # candidates in chunks of about CHUNK_POINTS lookups: the (n, P) temporaries
-            # then stay in cache, several times faster than one pass over all N
-            step = max(1, CHUNK_POINTS // len(idx))
-            for a in range(0, N, step):
-                b = min(N, a + step)
-                g = [qg[None, :, k] - cg[a:b, k, None] for k in range(3)]
-                pen = -vm.lookup_grid(*g)  # (n, P_sel), > 0 = penetration
-                distance[a:b] = pen.max(axis=1)
-                if wrench:
-                    np.maximum(pen, 0, out=pen)
-                    n_pen = np.count_nonzero(pen, axis=1)
-                    scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
-                    W[a:b, :3] = (pen @ nrm) * scale[:, None]
-                    W[a:b, 3:] = (pen @ lev) * scale[:, None]
+        qg, idx, cg = self._shell_in_grid(shell, T_BO, p_BH, R_BH)
+        if not len(idx):
+            return ContactResult(distance, self.classify(distance), W)
+        vm = self.voxmap
+        nrm, lev = self._normals[idx], self._lever[idx]
+        if prune:
+            perm, s0, r, order = self._bounds(qg, cg)
+            qg, nrm, lev = qg[perm], nrm[perm], lev[perm]
+            # points 0..n_keep[i]-1 can penetrate candidate order[i] (s0 - L r < 0)
+            n_keep = np.searchsorted(s0, self._lip * r[order] + 1e-6, side="left")
+        else:
+            order = np.arange(N)
+            n_keep = np.full(N, len(idx))
+        qs = [np.ascontiguousarray(qg[:, k]) for k in range(3)]
+        # candidates in chunks of about CHUNK_POINTS lookups: the (n, P) temporaries
+        # then stay in cache, several times faster than one pass over all N
+        a = 0
+        while a < N:
+            m = int(n_keep[min(N - 1, a + max(1, CHUNK_POINTS // max(int(n_keep[a]), 1)) - 1)])
+            b = min(N, a + max(1, CHUNK_POINTS // max(m, 1)))
+            ids = order[a:b]
+            m = int(n_keep[b - 1])  # the chunk's largest r: its prefix covers the others
+            a = b
+            if m == 0:
+                distance[ids] = np.minimum(self._lip * r[ids] - float(s0[0]), -1e-9)
+                continue
+            g = [qs[k][None, :m] - cg[ids, k, None] for k in range(3)]
+            pen = -vm.lookup_grid(*g)  # (n, m), > 0 = penetration
+            distance[ids] = pen.max(axis=1)
+            if wrench:
+                np.maximum(pen, 0, out=pen)
+                n_pen = np.count_nonzero(pen, axis=1)
+                scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
+                W[ids, :3] = (pen @ nrm[:m]) * scale[:, None]
+                W[ids, 3:] = (pen @ lev[:m]) * scale[:, None]
         return ContactResult(distance, self.classify(distance), W)
+
+    def invalid(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None) -> np.ndarray:
+        """(N,) bool: candidates in the invalid class of eq. 2 (a penetration of at least
+        d_t), the only question the bridge test asks. Coarse shell and the nearest voxel
+        (the seed's voxmap query: one read per point instead of eight; within 0.87 voxel of
+        the trilinear lookup, against a 2 mm threshold), with the points that cannot reach
+        d_t for a chunk of candidates pruned as in :meth:`evaluate`."""
+        p_BH = np.atleast_2d(np.asarray(p_BH, float))
+        N = p_BH.shape[0]
+        out = np.zeros(N, bool)
+        qg, idx, cg = self._shell_in_grid(self.coarse_shell, T_BO, p_BH, R_BH)
+        if not len(idx):
+            return out
+        vm = self.voxmap
+        perm, s0, r, order = self._bounds(qg, cg)
+        qg = qg[perm]
+        # nearest >= trilinear - L * half the voxel diagonal >= s0 - L (r + 0.87 pitch)
+        slack = self._lip * 0.8661 * vm.pitch - self.d_t + 1e-6
+        n_keep = np.searchsorted(s0, self._lip * r[order] + slack, side="left")
+        qs = [np.ascontiguousarray(qg[:, k]) for k in range(3)]
+        thr = np.float32(-self.d_t)
+        a = 0
+        while a < N:
+            m = int(n_keep[min(N - 1, a + max(1, CHUNK_POINTS // max(int(n_keep[a]), 1)) - 1)])
+            b = min(N, a + max(1, CHUNK_POINTS // max(m, 1)))
+            ids = order[a:b]
+            m = int(n_keep[b - 1])
+            a = b
+            if m == 0:
+                continue
+            g = [qs[k][None, :m] - cg[ids, k, None] for k in range(3)]
+            out[ids] = (vm.lookup_nearest_grid(*g) <= thr).any(axis=1)
+        return out
+
+
+def receptacle_mesh(part) -> trimesh.Trimesh:
+    """The receptacle's visual mesh in its frame H (the one the voxel map is built from)."""
+    return _merged(part.receptacle)
 
 
 def _merged(body) -> trimesh.Trimesh:

@@ -11,7 +11,8 @@ Each step (:meth:`ParticleFilter.step`):
    bridge point is found it gets ``N(p_I, Sigma_p,p)``. (The seed's line 9 reads
    "C_III = invalid" in the extracted text; a bridge point is by definition a *valid*
    midpoint between an invalid pair, so we take it as "not invalid".) This pulls samples
-   into the narrow passage of the configuration space (the hole).
+   into the narrow passage of the configuration space (the hole). The class question goes to
+   :meth:`ContactModel.invalid` (coarse shell, nearest voxel, pruned: the seed's voxmap query).
 2. **weights** (Algorithm 2), in logs: tactile ``ln s_d + ln s_F`` (eqs. 4-6) and/or visual
    (eqs. 7-8), per the ``likelihood`` option.
 3. **estimate** = weighted mean (before resampling), then **systematic resampling**.
@@ -28,6 +29,12 @@ Visual: the blob centre (u, v) against the pinhole projection of each sample, Ga
 with ``sigma_v`` = 10 px and no normalisation, so that occluded samples (projection within
 ``occlusion_px`` of the projected peg tip D = O) get likelihood 1 and vision cannot lower
 them. No detection (a lost blob) skips the visual term and is reported in the step.
+
+Options beyond the seed (``FilterParams``; off by default, on in ``dlr_pf``): ``feature_H``
+(the point the detector actually measures, the far wall, instead of H), ``clear_blob`` (a
+blob away from the peg is not explained away by the occlusion rule), ``max_speed`` (a bound on
+the sample velocities), ``reinit_px`` (sensor resetting from a blob no sample explains),
+``miss_likelihood`` and ``clip_z_band``.
 """
 from __future__ import annotations
 
@@ -36,18 +43,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from percept.geometry.camera import Intrinsics, project_points_world
 from percept.perception.contact_model import INVALID, ContactModel
+# the sensors (re-exported: callers import them from here)
+from percept.perception.pf_sensors import FT_SITE_E, GRAVITY_B, PinholeCamera, contact_wrench_in_peg  # noqa: F401
 from percept.strict import ConfigError
 
 LIKELIHOODS = ("visual_tactile", "tactile", "visual")
-
-#: The wrist F/T sensor's site in frame E, m (``ft_site`` in percept/sim/robot.py): the
-#: measured torque is about this point.
-FT_SITE_E = (0.0, 0.0, 0.06)
-
-GRAVITY_B = np.array([0.0, 0.0, -9.81])
-
 
 @dataclass
 class FilterParams:
@@ -68,6 +69,18 @@ class FilterParams:
     the hole moves in the table plane, and without it the bridge test's 3 mm z steps let the
     z estimate drift (15 mm seen with a round peg jammed in the square hole).
     stiffness / d_t: of the contact model (25000 N/m, 2 mm), used by :meth:`ParticleFilter.for_part`.
+    feature_H: (3,) m, the point in the hole frame whose projection the blob detector reports
+    (the seed: H itself, (0, 0, 0); our detector measures the far inner wall,
+    :func:`percept.perception.blob.far_wall_point_H`).
+    clear_blob: a detection farther than ``occlusion_px`` from the projected peg is a hole the
+    peg does not hide, so the occlusion rule (likelihood 1 near the peg) is not applied to it
+    (the seed applies it always; then a filter whose samples all sit under the peg can never
+    be corrected by a blob seen elsewhere).
+    max_speed: bound on each sample's speed in the table plane, m/s (None: none; the
+    constant-velocity random walk is otherwise unbounded while vision is occluded).
+    reinit_px: when a clear blob (as above) lies farther than this from every sample's
+    projection, the samples are drawn anew along its ray (z band as at the start, velocity the
+    current weighted mean): sensor resetting, beyond the seed (None: off).
     """
 
     n_samples: int = 320
@@ -86,6 +99,10 @@ class FilterParams:
     clip_z_band: bool = False
     stiffness: float = 25000.0
     d_t: float = 2e-3
+    feature_H: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    clear_blob: bool = False
+    max_speed: float | None = None
+    reinit_px: float | None = None
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -94,6 +111,12 @@ class FilterParams:
             raise ConfigError(f"FilterParams.n_samples must be a positive integer, got {self.n_samples}")
         if int(self.l_max) != self.l_max or self.l_max < 0:
             raise ConfigError(f"FilterParams.l_max must be a non-negative integer, got {self.l_max}")
+        if self.max_speed is not None and not self.max_speed > 0:
+            raise ConfigError(f"FilterParams.max_speed must be > 0 or None, got {self.max_speed}")
+        if self.reinit_px is not None and not self.reinit_px > 0:
+            raise ConfigError(f"FilterParams.reinit_px must be > 0 or None, got {self.reinit_px}")
+        if np.asarray(self.feature_H, float).shape != (3,):
+            raise ConfigError(f"FilterParams.feature_H must be 3 numbers (m), got {self.feature_H}")
         if not 0 < self.miss_likelihood <= 1:
             raise ConfigError(f"FilterParams.miss_likelihood must be in (0, 1], got {self.miss_likelihood}")
         for name in ("sigma_v_px", "sigma_d", "sigma_force", "sigma_torque", "init_z_band"):
@@ -113,40 +136,13 @@ class FilterParams:
         return self.likelihood in ("visual_tactile", "tactile")
 
 
-@dataclass(frozen=True)
-class PinholeCamera:
-    """A fixed monocular camera: intrinsics and optical-frame pose T_BC (4, 4)."""
-
-    K: Intrinsics
-    T_BC: np.ndarray
-
-    @classmethod
-    def from_calib(cls, calib) -> "PinholeCamera":
-        """The camera an Observation's ``calib[name]`` (a CameraCalib) describes; it must be
-        world-mounted (the seed's eye-to-hand camera, T_BV = const)."""
-        if calib.mount != "world" or calib.T_BC is None:
-            raise ConfigError(f"the particle filter needs a fixed (world) camera, got mount {calib.mount!r}")
-        return cls(calib.K, np.asarray(calib.T_BC, float).copy())
-
-    def project(self, P_B: np.ndarray) -> np.ndarray:
-        """(N, 2) continuous pixel coordinates of world points (N, 3) (NaN behind)."""
-        return project_points_world(np.atleast_2d(P_B), self.T_BC, self.K)
-
-    def ray(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Camera centre (3,) and unit ray directions (N, 3) in B through pixels uv (N, 2)."""
-        uv = np.atleast_2d(np.asarray(uv, float))
-        d_C = np.stack([(uv[:, 0] - self.K.cx) / self.K.fx, (uv[:, 1] - self.K.cy) / self.K.fy,
-                        np.ones(len(uv))], axis=1)
-        d_B = d_C @ self.T_BC[:3, :3].T
-        return self.T_BC[:3, 3].copy(), d_B / np.linalg.norm(d_B, axis=1, keepdims=True)
-
-
 @dataclass
 class StepReport:
     """What one filter step did (SI; spread is the weighted std per axis before resampling).
 
     visual_used: the visual term entered the weights. blob_lost: the visual term was
-    wanted but there was no detection. n_occluded: samples whose visual likelihood was 1.
+    wanted but there was no detection. reinitialised: the samples were drawn anew from the
+    blob (``FilterParams.reinit_px``). n_occluded: samples whose visual likelihood was 1.
     n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
     n_eff: effective sample size before resampling. ms: wall time of the step.
     """
@@ -163,6 +159,7 @@ class StepReport:
     n_bridge: int
     n_invalid: int
     ms: float
+    reinitialised: bool = False
 
 
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -183,26 +180,6 @@ def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:
         return np.full(len(log_w), 1.0 / len(log_w))
     w = np.exp(log_w - m)
     return w / w.sum()
-
-
-def contact_wrench_in_peg(wrench_E: np.ndarray, T_BE: np.ndarray, T_EO: np.ndarray, mass: float,
-                          com_O: np.ndarray, site_E: np.ndarray = FT_SITE_E) -> np.ndarray:
-    """The environment's wrench on the held peg, (6,) force N / torque Nm about O, frame O,
-    from the wrist reading ``Observation.wrench`` (frame E, torque about the sensor site).
-
-    The sensor reads the wrist's load on the hand: in quasi-static equilibrium it is minus
-    the peg's weight (``mass`` kg at ``com_O``) minus the contact wrench, so both are
-    undone here (free air gives zero)."""
-    w = np.asarray(wrench_E, float)
-    R_EB = np.asarray(T_BE, float)[:3, :3].T
-    s = np.asarray(site_E, float)
-    weight_E = mass * (R_EB @ GRAVITY_B)
-    com_E = T_EO[:3, :3] @ np.asarray(com_O, float) + T_EO[:3, 3]
-    F_E = -w[:3] - weight_E
-    M_site = -w[3:] - np.cross(com_E - s, weight_E)
-    M_O = M_site + np.cross(s - T_EO[:3, 3], F_E)  # about O's origin
-    R_OE = T_EO[:3, :3].T
-    return np.concatenate([R_OE @ F_E, R_OE @ M_O])
 
 
 class ParticleFilter:
@@ -251,15 +228,26 @@ class ParticleFilter:
             raise ConfigError("initialisation from a detection needs a camera")
         p = self.params
         n = p.n_samples
+        self.initialise(self._along_ray(uv, z_centre, n), t)
+        self.z_band = (z_centre - p.init_z_band / 2, z_centre + p.init_z_band / 2)
+
+    @property
+    def feature_offset(self) -> np.ndarray:
+        """(3,) the detector's feature point relative to H, in B (m): R_BH feature_H."""
+        return self.R_BH @ np.asarray(self.params.feature_H, float)
+
+    def _along_ray(self, uv: np.ndarray, z_centre: float, n: int) -> np.ndarray:
+        """(n, 3) hole positions whose feature point lies on the camera rays through ``uv``
+        (+ sigma_v pixel noise), H's z uniform in z_centre +- init_z_band / 2."""
+        p = self.params
         uvs = np.asarray(uv, float)[None] + self.rng.normal(0, p.sigma_v_px, (n, 2))
         o, d = self.camera.ray(uvs)
-        z = z_centre + self.rng.uniform(-p.init_z_band / 2, p.init_z_band / 2, n)
+        f = self.feature_offset
+        z = z_centre + f[2] + self.rng.uniform(-p.init_z_band / 2, p.init_z_band / 2, n)
         if np.any(np.abs(d[:, 2]) < 1e-9):
             raise ValueError("camera rays parallel to the z band: cannot initialise")
         s = (z - o[2]) / d[:, 2]
-        P = o[None] + s[:, None] * d
-        self.initialise(P, t)
-        self.z_band = (z_centre - p.init_z_band / 2, z_centre + p.init_z_band / 2)
+        return o[None] + s[:, None] * d - f[None]
 
     def initialise(self, positions: np.ndarray, t: float = 0.0) -> None:
         """Start from given sample positions (N, 3) m, zero velocity, equal weights."""
@@ -277,6 +265,10 @@ class ParticleFilter:
         # eq. 3: positions advance by velocity * dt; Gaussian noise on every component
         self.x[:, 0::2] += self.x[:, 1::2] * dt
         self.x += self.rng.normal(0, 1, self.x.shape) * np.asarray(p.sigma_x)
+        if p.max_speed is not None:
+            v = self.x[:, [1, 3]]
+            speed = np.linalg.norm(v, axis=1)
+            self.x[:, [1, 3]] = v * np.minimum(1.0, p.max_speed / np.maximum(speed, 1e-12))[:, None]
         p_I = self.x[:, 0::2].copy()
         out = p_I + self.rng.normal(0, 1, (n, 3)) * np.asarray(p.sigma_pp)
         active = np.arange(n)
@@ -285,12 +277,12 @@ class ParticleFilter:
             if len(active) == 0:
                 break
             p_II = p_I[active] + self.rng.normal(0, 1, (len(active), 3)) * np.asarray(p.sigma_pb)
-            inv = self.model.evaluate(T_BO, p_II, self.R_BH, coarse=True).cls == INVALID
+            inv = self.model.invalid(T_BO, p_II, self.R_BH)
             if not inv.any():
                 continue
             cand = active[inv]
             p_III = 0.5 * (p_I[cand] + p_II[inv])
-            ok = self.model.evaluate(T_BO, p_III, self.R_BH, coarse=True).cls != INVALID
+            ok = ~self.model.invalid(T_BO, p_III, self.R_BH)
             out[cand[ok]] = p_III[ok]
             n_bridge += int(ok.sum())
             active = np.setdiff1d(active, cand[ok], assume_unique=True)
@@ -303,30 +295,38 @@ class ParticleFilter:
         """(ln s_d + ln s_F (N,), classes (N,)): eq. 4 (penetration beyond d_t is penalised
         with sigma_d) and eq. 5 on the peg-frame wrench (skipped when ``wrench_O`` is None)."""
         p = self.params
-        res = self.model.evaluate(T_BO, self.positions, self.R_BH, wrench=wrench_O is not None)
+        res = self.model.evaluate(T_BO, self.positions, self.R_BH, wrench=wrench_O is not None, prune=True)
         excess = np.maximum(res.distance - self.model.d_t, 0.0)
         ll = -0.5 * (excess / p.sigma_d) ** 2
         if wrench_O is not None:
+            w = np.asarray(wrench_O, float)
             sig = np.array([p.sigma_force] * 3 + [p.sigma_torque] * 3)
-            ll = ll - 0.5 * np.sum(((res.wrench - np.asarray(wrench_O, float)[None]) / sig) ** 2, axis=1)
+            ll = ll - 0.5 * np.sum(((res.wrench - w[None]) / sig) ** 2, axis=1)
         return ll, res.cls
 
     def visual_log_likelihood(self, uv: np.ndarray, T_BO: np.ndarray) -> tuple[np.ndarray, int]:
         """(eq. 8 in logs without normalisation (N,), number of occluded samples): samples
         projecting within ``occlusion_px`` of the projected peg tip get 0 (likelihood 1)."""
         p = self.params
-        proj = self.camera.project(self.positions)
+        proj = self.camera.project(self.positions + self.feature_offset[None])
         ll = -0.5 * np.sum(((proj - np.asarray(uv, float)[None]) / p.sigma_v_px) ** 2, axis=1)
+        if p.clear_blob and self.blob_clear(uv, T_BO):
+            return np.where(np.isfinite(ll), ll, -np.inf), 0
         peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
         occluded = np.linalg.norm(proj - peg[None], axis=1) < p.occlusion_px
         ll = np.where(np.isfinite(ll), ll, -np.inf)
         ll[occluded] = 0.0
         return ll, int(occluded.sum())
 
+    def blob_clear(self, uv: np.ndarray, T_BO: np.ndarray) -> bool:
+        """The detection ``uv`` (2,) px lies farther than occlusion_px from the projected peg tip."""
+        peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
+        return bool(np.linalg.norm(np.asarray(uv, float) - peg) >= self.params.occlusion_px)
+
     def visible(self, T_BO: np.ndarray) -> np.ndarray:
         """(N,) bool: samples the camera would see (projection inside the image and at least
         ``occlusion_px`` from the projected peg tip)."""
-        proj = self.camera.project(self.positions)
+        proj = self.camera.project(self.positions + self.feature_offset[None])
         peg = self.camera.project(np.asarray(T_BO, float)[:3, 3][None])[0]
         K = self.camera.K
         inside = np.isfinite(proj).all(axis=1) & (proj[:, 0] >= 0) & (proj[:, 0] < K.width) \
@@ -344,6 +344,12 @@ class ParticleFilter:
         p = self.params
         dt = max(float(t) - self.t, 0.0)
         self.t = float(t)
+        reinit = uv is not None and p.uses_visual and p.reinit_px is not None and self.z_band is not None \
+            and self.blob_clear(uv, T_BO) and self._far_from_all(uv, p.reinit_px)
+        if reinit:  # sensor resetting: keep the velocity estimate, redraw the positions
+            v = self.x[:, 1::2].mean(axis=0)  # the samples are equally weighted after resampling
+            self.x[:, 0::2] = self._along_ray(uv, 0.5 * sum(self.z_band), len(self.x))
+            self.x[:, 1::2] = v[None]
         n_bridge = self.propagate(dt, T_BO)
         log_w = np.zeros(len(self.x))
         n_invalid, n_occ = 0, 0
@@ -374,4 +380,10 @@ class ParticleFilter:
                           spread=np.sqrt(var[0::2]), n_eff=float(1.0 / np.sum(w ** 2)),
                           visual_used=visual_used, tactile_used=tactile_used, blob_lost=blob_lost,
                           n_occluded=n_occ, n_bridge=n_bridge, n_invalid=n_invalid,
-                          ms=(time.perf_counter() - t0) * 1e3)
+                          ms=(time.perf_counter() - t0) * 1e3, reinitialised=bool(reinit))
+
+    def _far_from_all(self, uv: np.ndarray, radius_px: float) -> bool:
+        """No sample's feature point projects within ``radius_px`` of ``uv``."""
+        proj = self.camera.project(self.positions + self.feature_offset[None])
+        d = np.linalg.norm(proj - np.asarray(uv, float)[None], axis=1)
+        return bool(np.all(~(d < radius_px)))
