@@ -165,14 +165,11 @@ def main() -> None:
     a = ap.parse_args()
     out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes}
     for c in a.controllers:
-        if c in HVS:
-            out[c] = hybrid_vs_entry(c, a.episodes)
-            print(f"{c}: {json.dumps(out[c])}", flush=True)
-            continue
-        if c in INSERT_ONE:
-            out[c] = insert_one_entry(c, a.episodes)
-        elif c == "dlr_pf":
-            out[c] = dlr_filter_entry()
+        entry = {**{h: lambda c=c: hybrid_vs_entry(c, a.episodes) for h in HVS},
+                 **{i: lambda c=c: insert_one_entry(c, a.episodes) for i in INSERT_ONE},
+                 "dlr_pf": dlr_filter_entry}.get(c)
+        if entry is not None:  # a controller with its own benchmark
+            out[c] = entry()
             print(f"{c}: {json.dumps(out[c])}", flush=True)
             continue
         runs = [run(c, t, a.perturb, e) for t in a.tasks for e in range(a.episodes)]
