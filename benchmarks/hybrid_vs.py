@@ -19,8 +19,8 @@ alignment iterations and then inserted (believed error within its insertion tole
 stopped with ``NotConverged``.
 
 With ``results=``: no episodes are run; the eval suite's records give success, steps to
-converge, the overshoot (:func:`overshoot`: how far past zero the believed error went, as a
-fraction of its start, largest component, median and p90 over episodes) and the believed error
+converge, the overshoot (:func:`overshoot`: how far past zero each believed error component went, as a
+fraction of its start; median, p90 and count over the episodes starting >= 2 mm / 2 deg off) and the believed error
 curves per alignment step (median and quartiles per step over
 the episodes of each cell, the seed's Figs. 10 and 15), drawn to ``plot`` if given.
 """
@@ -137,23 +137,20 @@ def _not_converged(flags: list, failures: list) -> dict:
             "cap_reached_stopped": sum(str(x).startswith("controller raised: NotConverged") for x in failures)}
 
 
-OVERSHOOT_KEYS = (("e_x_mm", 0.5), ("e_y_mm", 0.5), ("e_z_mm", 0.5), ("e_rx_deg", 0.5), ("e_ry_deg", 0.5),
-                  ("e_rz_deg", 0.5))
+OVERSHOOT_KEYS = ("e_x_mm", "e_y_mm", "e_z_mm", "e_rx_deg", "e_ry_deg", "e_rz_deg")
 
 
-def overshoot(trace: dict) -> float | None:
-    """How far the believed error crossed past zero, as a fraction of where it started: per
-    component whose first value is above its floor (0.5 mm / 0.5 deg),
-    ``max_k max(0, -sign(e_0) e_k) / |e_0|``; the largest over the components (None if none
-    started above its floor). 0 = a monotone approach, 0.3 = it went 30 % past the goal."""
-    worst = None
-    for key, floor in OVERSHOOT_KEYS:
+def overshoot(trace: dict, floor: float = 2.0) -> dict[str, float]:
+    """How far each believed error component crossed past zero, as a fraction of where it
+    started: ``max_k max(0, -sign(e_0) e_k) / |e_0|``, for the components that started above
+    ``floor`` (mm or deg; smaller starts are noise-dominated). 0 = a monotone approach, 0.3 =
+    it went 30 % past the goal."""
+    out = {}
+    for key in OVERSHOOT_KEYS:
         e = trace.get(key) or []
-        if len(e) < 2 or abs(e[0]) < floor:
-            continue
-        past = max(0.0, max(-np.sign(e[0]) * v for v in e[1:])) / abs(e[0])
-        worst = past if worst is None else max(worst, past)
-    return worst
+        if len(e) >= 2 and abs(e[0]) >= floor:
+            out[key] = max(0.0, max(-np.sign(e[0]) * v for v in e[1:])) / abs(e[0])
+    return out
 
 
 def summarize(recs: list[dict]) -> dict:
@@ -195,10 +192,13 @@ def from_results(path: str, plot: str | None = None) -> dict:
             return [[float(np.percentile(v, q)) for q in (25, 50, 75)] if v else None for v in rows]
 
         curves[key] = (band(pos), band(rot))
-        over = [o for o in (overshoot(r["trace"]) for r in recs) if o is not None]
+        over: dict[str, list[float]] = {}
+        for r in recs:
+            for k, v in overshoot(r["trace"]).items():
+                over.setdefault(k, []).append(v)
         out[key] = {"episodes": len(recs), "success": int(sum(r["success"] for r in recs)),
-                    "overshoot_median": round(float(np.median(over)), 3) if over else None,
-                    "overshoot_p90": round(float(np.percentile(over, 90)), 3) if over else None,
+                    "overshoot_median_p90": {k: [round(float(np.median(v)), 3), round(float(np.percentile(v, 90)), 3), len(v)]
+                                             for k, v in over.items()},
                     "converged": len(conv_ok), "steps_to_converge_median": float(np.median(conv_ok)) if conv_ok else None,
                     "steps_to_converge_p90": float(np.percentile(conv_ok, 90)) if conv_ok else None,
                     **_not_converged([(r["trace"].get("converged") or [None])[0] for r in recs], [r["failure"] for r in recs]),
