@@ -47,7 +47,7 @@ from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKn
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
 from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose, nearest_equivalent
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
-from percept.control.motion import step_toward
+from percept.control.motion import reached, step_toward
 from percept.geometry.se3 import inv_pose, pose_error
 from percept.sim.observation import Command, Observation
 
@@ -264,15 +264,13 @@ class InsertOneBase:
         if self.phase == "align" and self.via is not None:
             self._track(obs)
             self.setpoint = step_toward(self.setpoint, self.via, self.k.dt, self.cfg.v_transfer, self.cfg.w_move)
-            d, a = pose_error(self.setpoint, self.via)
-            if d < 1e-9 and a < 1e-9:
+            if reached(self.setpoint, self.via, 1e-9, 1e-9):
                 self.via = None
             return Action(Command(self.setpoint, 0.0), "transfer", False)
         if self.phase == "align":
             self._track(obs)
             self.setpoint = step_toward(self.setpoint, self.reference, self.k.dt, self.cfg.v_move, self.cfg.w_move)
-            d, a = pose_error(self.setpoint, self.reference)
-            if d < 1e-9 and a < 1e-9:
+            if reached(self.setpoint, self.reference, 1e-9, 1e-9):
                 self._reached_at = obs.t if self._reached_at is None else self._reached_at
                 if obs.t - self._reached_at >= self.cfg.settle_s:
                     self._begin_iteration(obs)

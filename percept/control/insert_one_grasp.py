@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from percept.control.motion import step_toward
-from percept.geometry.se3 import inv_pose, make_pose, pose_error
-from percept.geometry.so3 import rot_z
+from percept.control.motion import reached, step_toward
+from percept.geometry.se3 import inv_pose, make_pose
+from percept.geometry.so3 import rot_z, rotation_angle
 from percept.sim.observation import Command, Observation
 
 
@@ -65,7 +65,7 @@ def nearest_equivalent(T: np.ndarray, T_ref: np.ndarray, symmetry: int = 1) -> n
     n = 72 if symmetry == 0 else max(1, int(symmetry))
     R_ref = np.asarray(T_ref, float)[:3, :3]
     cands = [T @ make_pose(rot_z(2.0 * np.pi * k / n)) for k in range(n)]
-    angs = [np.arccos(np.clip((np.trace(R_ref.T @ C[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)) for C in cands]
+    angs = [rotation_angle(R_ref.T @ C[:3, :3]) for C in cands]
     return cands[int(np.argmin(angs))]
 
 
@@ -114,12 +114,12 @@ class TableGrasp:
         c = self.cfg
         if self.phase == "approach_grasp":
             self.setpoint = step_toward(self.setpoint, self.T_pre, self.dt, c.v_free, c.w_free)
-            if _at(self.setpoint, self.T_pre):
+            if reached(self.setpoint, self.T_pre, 1e-9, 1e-9):
                 self.phase = "descend_grasp"
             return Command(self.setpoint, self.open), False
         if self.phase == "descend_grasp":
             self.setpoint = step_toward(self.setpoint, self.T_grasp, self.dt, c.v_descend, c.w_free)
-            if _at(self.setpoint, self.T_grasp):
+            if reached(self.setpoint, self.T_grasp, 1e-9, 1e-9):
                 self.phase = "close"
                 self._closed_at = obs.t
             return Command(self.setpoint, self.open), False
@@ -128,9 +128,5 @@ class TableGrasp:
                 self.phase = "lift"
             return Command(self.setpoint, 0.0), False
         self.setpoint = step_toward(self.setpoint, self.T_lift, self.dt, c.v_descend, c.w_free)
-        return Command(self.setpoint, 0.0), _at(self.setpoint, self.T_lift)
+        return Command(self.setpoint, 0.0), reached(self.setpoint, self.T_lift, 1e-9, 1e-9)
 
-
-def _at(T_a: np.ndarray, T_b: np.ndarray) -> bool:
-    d, a = pose_error(T_a, T_b)
-    return d < 1e-9 and a < 1e-9
