@@ -2,6 +2,7 @@
 root: ???            # the dataset folder, e.g. datasets/ring_seg (made by generate.py)
 image_size: null     # [H, W] network input; null = the dataset's size rounded to the model's multiple
 crop: null           # pose_pairs: [h, w] crop at full resolution around image A's box (no resize)
+train_crop: null     # obb_keypoints: [h, w] random crop around the receptacle for training steps
 batch_size: null
 num_workers: null
 val_fraction: null   # split by source image (pose_pairs: pairs inside each split)

@@ -24,7 +24,7 @@ held_object: null    # the male plug in the gripper
 depth: null
 distractors: null
 table_half: null         # m; larger than the insertion scenes so views rarely see past the edge
-ee_height: null            # tool-centre height above the table, m (camera 27-39 cm above it)
+ee_height: null            # tool-centre height above the table, m (camera 21-39 cm above it)
 ee_xy: null
 ee_tilt_deg: null
 ee_yaw_deg: null

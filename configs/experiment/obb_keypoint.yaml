@@ -6,4 +6,5 @@ defaults:
 experiment: obb_keypoint
 data:
   batch_size: 16
-  image_size: [120, 160]   # half the 320 x 240 dataset images: 4x cheaper on CPU; the box is ~13 px
+  image_size: [240, 320]   # the dataset's own 320 x 240: boxes 18-54 px long (half size left 9-27 px: too few for polarity)
+  train_crop: [128, 160]   # train on object crops (3.75x fewer pixels a step); validate / test on the whole frame

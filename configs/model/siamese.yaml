@@ -8,3 +8,4 @@ t_scale: null
 loss_w: null
 backbone: null
 backbone_weights: null
+pivot: null          # regression-frame origin in E*, m; null: train.py puts it at the receptacle

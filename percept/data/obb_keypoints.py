@@ -29,7 +29,7 @@ from percept.geometry.so3 import rot_x, rot_y, rot_z
 @dataclass
 class ObbKeypointsConfig(KindConfig):
     """camera: the D435-like wrist camera at 320 x 240 (its D-sub pockets are then 9-20 px wide
-    from working height). ee_height: (min, max) height of the tool-centre point above the table, m.
+    from working height, wider when lower). ee_height: (min, max) height of the tool-centre point above the table, m.
     ee_xy: +- range of its (x, y), m. ee_tilt_deg: +- tilt about E's x and y.
     ee_yaw_deg: +- yaw. image_margin: the receptacle centre is drawn inside the image less
     this fraction of its size on each side, except in the harder views: edge_fraction of the
@@ -40,7 +40,7 @@ class ObbKeypointsConfig(KindConfig):
 
     parts: list[str] = field(default_factory=lambda: ["dsub_a1", "dsub_a2", "dsub_a3"])
     camera: CameraSpec = field(default_factory=lambda: CameraSpec(preset="d435_wrist", scale=0.5))
-    ee_height: tuple[float, float] = (0.18, 0.30)
+    ee_height: tuple[float, float] = (0.12, 0.30)
     ee_xy: tuple[float, float] = (0.1, 0.08)
     ee_tilt_deg: float = 5.0
     ee_yaw_deg: float = 180.0

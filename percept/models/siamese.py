@@ -15,17 +15,29 @@ the whole image for M_whole; ``in_channels=4`` adds depth in metres), H, W = ``i
 so the label's translation is ``R* t_D + (I - R* R_D R*^T) t*``: it carries the lever arm of
 the rotation about H's origin, ``t*`` being the bottleneck position 13.6 cm from it for the
 D-sub parts (a 5 deg rotation alone moves it by ~12 mm, against at most 11 mm of actual
-perturbation). Regressed in H, the network would have to learn that coupling, and every
-rotation error would reappear as a translation error. The network therefore regresses ``D``,
-the same motion expressed in the bottleneck end-effector frame E*
-(:func:`label_to_net`; :func:`net_to_label` maps back), whose translation
-``t_A - R_D t_B`` is bounded by the perturbation ranges and nearly decoupled from the
-rotation (on 600 pairs of a 60-image pose_pairs set at the default ranges: |t| median
-20.0 mm, max 52.2 mm in the label frame; 7.8 mm, max 19.5 mm in E*). The conversion needs
-only the per-class constant ``T*`` (``meta.classes[i].T_HE_bottleneck``; for labels in the camera frame use ``T_HC* = T* T_EC``).
-At the servo's use, A is the bottleneck image (``P_A = I``): then ``D = inv(P_B) =
-inv(T_B) T*`` is exactly the motion in the live end-effector's own frame that reaches the
-bottleneck, ``T_new = T_live @ D``, in any world frame -- the controller needs neither H nor T*.
+perturbation). ``D`` itself, the motion in the bottleneck end-effector frame E*, carries the
+same lever arm the other way round: a tilt of E about its own origin swings the receptacle,
+13.6 cm away, across the image by 2.4 mm per degree, exactly as a 2.4 mm shift would, and the
+only cue that tells the two apart is the receptacle's foreshortening (cos 1 deg = 0.99985).
+Regressed in E*, every tilt error reappears as a translation error (the first network trained
+in E* beat predicting zero near the bottleneck in rotation but not in x / y).
+
+The network therefore regresses the motion about a **pivot** at the receptacle: the frame
+``P = T* Tp`` with E*'s axes and its origin at ``pivot`` (m, in E*; ``train.py`` sets it to
+the receptacle origin seen from the dataset's bottleneck, ``-R*^T t*`` = (0, 0, -0.136) for
+the D-subs), ``Dp = inv(Tp) D Tp``. Its translation is the receptacle's displacement seen
+from the hand, which is what the image shows directly (a shift of the part in the image, or
+its scale), and its rotation is the tilt about the part itself, which moves the part in the
+image hardly at all: the two are decoupled, and an error in the weakly seen tilt no longer
+spoils the well seen translation. It is also what the fixed insertion move needs: with the
+receptacle's position in E right, a residual tilt tilts the peg at the hole instead of
+moving it off the hole. ``pivot = (0, 0, 0)`` (the default of a bare config) is E* itself.
+:func:`regression_frame` gives ``P`` for :func:`label_to_net` / :func:`net_to_label` (which
+map between the label and any frame S: ``D_S = inv(S) T_delta S``);
+:meth:`SiameseNet.to_ee` maps an output to E. At the servo's use, A is the bottleneck image
+(``P_A = I``): ``D = inv(P_B) = inv(T_B) T*`` is exactly the motion in the live end-effector's
+own frame that reaches the bottleneck, ``T_new = T_live @ to_ee(t, q)``, in any world frame --
+the controller needs neither H nor T*.
 
 CPU time per call (both branches and the FC layers, batch 1, 128x128, default config,
 0.40 M parameters; shared 2-core machine, median / minimum of 60 calls): 1.5 / 1.3 ms on one
@@ -55,7 +67,9 @@ class SiameseConfig:
     layers with the output). t_scale: metres per unit of the raw translation output (the
     outputs start at the scale of the labels). loss_w: weight of the translation RMSE.
     backbone / backbone_weights: optional torchvision encoder for the branches and a local
-    state_dict for it (nothing is downloaded); its map is pooled to ``backbone_grid``."""
+    state_dict for it (nothing is downloaded); its map is pooled to ``backbone_grid``.
+    pivot: origin of the regression frame in E*, m (see the module docstring); None = E*'s
+    origin (checkpoints from before the pivot); train.py puts the receptacle there."""
 
     in_channels: int = 3
     input_size: tuple[int, int] = (128, 128)
@@ -66,8 +80,13 @@ class SiameseConfig:
     backbone: str | None = None
     backbone_weights: str | None = None
     backbone_grid: tuple[int, int] = (4, 4)
+    pivot: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
+        if self.pivot is not None:
+            if len(self.pivot) != 3:
+                raise ValueError(f"pivot must be 3 coordinates in metres, got {self.pivot}")
+            self.pivot = tuple(float(v) for v in self.pivot)
         if self.in_channels not in (3, 4):
             raise ValueError(f"in_channels must be 3 (RGB) or 4 (RGB-D), got {self.in_channels}")
         if not self.channels or not self.fc_hidden:
@@ -127,6 +146,12 @@ class SiameseNet(nn.Module):
     def loss(self, t: torch.Tensor, q: torch.Tensor, t_true: torch.Tensor, q_true: torch.Tensor) -> torch.Tensor:
         return pose_loss(t, q, t_true, q_true, self.config.loss_w)
 
+    def to_ee(self, t: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
+        """Outputs (t (N, 3) m, q (N, 4)) in the pivot frame -> the motion D (N, 4, 4) float64
+        in the end-effector frame: ``Tp Dp inv(Tp)``."""
+        Tp = pivot_pose(self.config.pivot, torch.float64)
+        return Tp @ tq_to_pose(t.double(), q.double()) @ _inv(Tp)
+
 
 def pose_loss(t: torch.Tensor, q: torch.Tensor, t_true: torch.Tensor, q_true: torch.Tensor, w: float = 0.99) -> torch.Tensor:
     """``w * RMSE(t) + (1 - w) * RMSE(q)``; t (N, 3) m, q (N, 4) unit. Each sample's
@@ -153,9 +178,34 @@ def _inv(T: torch.Tensor) -> torch.Tensor:
     return out
 
 
+def pivot_pose(pivot, dtype=torch.float64) -> torch.Tensor:
+    """(4, 4) pure translation to ``pivot`` (3,) m (None: the identity)."""
+    T = torch.eye(4, dtype=dtype)
+    if pivot is not None:
+        T[:3, 3] = torch.as_tensor(pivot, dtype=dtype)
+    return T
+
+
+def regression_frame(T_star, pivot):
+    """The frame the network regresses in, as poses in H: ``T* Tp`` (..., 4, 4), E*'s axes at
+    ``pivot`` (m, in E*). T_star numpy -> numpy; torch -> torch float64."""
+    S, is_np = _as_t(T_star)
+    P = S @ pivot_pose(pivot)
+    return P.numpy() if is_np else P
+
+
+def receptacle_pivot(T_star) -> tuple[float, float, float]:
+    """The receptacle origin in the bottleneck frame E*, ``-R*^T t*``, averaged over the classes'
+    bottleneck poses T_star (C, 4, 4) (m): the pivot train.py uses."""
+    S = np.asarray(T_star, np.float64).reshape(-1, 4, 4)
+    p = -np.einsum("cji,cj->ci", S[:, :3, :3], S[:, :3, 3]).mean(0)
+    return tuple(float(v) for v in p)
+
+
 def label_to_net(T_delta, T_star):
-    """Label frame -> regression frame: ``D = inv(T*) T_delta T*``. T_delta, T_star: (..., 4, 4)
-    (numpy in, numpy out; torch in, torch float64 out)."""
+    """Label frame -> the frame ``T_star`` (..., 4, 4) in H: ``D = inv(T*) T_delta T*`` (the
+    regression frame when T_star is :func:`regression_frame`'s; E* for the bare bottleneck
+    pose). Numpy in, numpy out; torch in, torch float64 out."""
     T, is_np = _as_t(T_delta)
     S, _ = _as_t(T_star)
     D = _inv(S) @ T @ S
@@ -214,8 +264,9 @@ def tq_to_pose(t: torch.Tensor, q: torch.Tensor) -> torch.Tensor:
 
 
 def targets_from_labels(T_delta: torch.Tensor, T_star: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Training targets (t (N, 3) m, q (N, 4)) in the regression frame, float32, from the
-    label T_delta (N, 4, 4) and the bottleneck pose T* (N, 4, 4) of each pair's class."""
+    """Training targets (t (N, 3) m, q (N, 4)) in the frame T_star, float32, from the label
+    T_delta (N, 4, 4) and the regression frame (:func:`regression_frame`) or bottleneck pose
+    T_star (N, 4, 4) of each pair's class."""
     t, q = pose_to_tq(label_to_net(torch.as_tensor(T_delta), torch.as_tensor(T_star)))
     return t.float(), q.float()
 

@@ -44,7 +44,7 @@ from torch.nn import functional as F
 from percept.models.checkpoint import CheckpointError, CheckpointMeta, check_input, load_model
 from percept.models.obb_keypoint import Detection
 from percept.models.preprocess import crop_image, crop_window, image_to_tensor, network_input, obb_mask, scale_back
-from percept.models.siamese import tq_to_pose
+from percept.models.siamese import mat_to_quat
 from percept.sim.observation import Observation
 
 
@@ -61,7 +61,8 @@ class Segmentation:
 class PoseOffset:
     """T_delta: (4, 4) float64, the motion from the live end-effector pose to the bottleneck,
     in the live end-effector frame E (apply as ``T_BE @ T_delta``); t: (3,) m and q: (4,)
-    unit quaternion (w, x, y, z) of the raw network output (T_delta = [R(q), t])."""
+    unit quaternion (w, x, y, z) of that motion (T_delta = [R(q), t]; the network's raw output
+    is about its pivot, :meth:`percept.models.siamese.SiameseNet.to_ee` maps it to E)."""
 
     T_delta: np.ndarray
     t: np.ndarray
@@ -216,8 +217,8 @@ class PoseOffsetEstimator(_Predictor):
         use_threads(self.threads)
         with torch.no_grad():
             t, q = self.model(ref.input, b)
-        T = tq_to_pose(t[0].double(), q[0].double()).numpy()
-        return PoseOffset(T_delta=T, t=t[0].double().numpy(), q=q[0].double().numpy())
+        T = self.model.to_ee(t, q)[0]  # from the network's pivot frame to E
+        return PoseOffset(T_delta=T.numpy(), t=T[:3, 3].numpy(), q=mat_to_quat(T[:3, :3]).numpy())
 
 
 __all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "Reference", "RingSegmenter", "Segmentation",

@@ -88,3 +88,33 @@ def test_pose_loss_sign_invariant_and_weighted():
     q0 = torch.nn.functional.normalize(torch.tensor([[1.0, 0.1, 0.0, 0.0]]), dim=1)
     expect = 0.01 * float((q - q0).norm()) / 2
     assert float(pose_loss(t_true, q, t_true, q0, 0.99)) == pytest.approx(expect, rel=1e-4, abs=1e-7)
+
+
+def test_pivot_frame_keeps_a_tilt_about_the_receptacle_out_of_the_translation():
+    from percept.models import make_model
+    from percept.models.siamese import receptacle_pivot, regression_frame
+
+    pivot = receptacle_pivot(T_STAR[None])
+    np.testing.assert_allclose(T_STAR[:3, :3] @ pivot + T_STAR[:3, 3], 0, atol=1e-12)  # the H origin
+    P = regression_frame(T_STAR, pivot)
+    # image B seen after tilting the hand 3 deg about the receptacle point: the same part position
+    Tp = make_pose(np.eye(3), pivot)
+    PB = Tp @ make_pose(euler_xyz_to_mat(np.deg2rad(3.0), np.deg2rad(-2.0), 0.0), [0, 0, 0]) @ inv_pose(Tp)
+    T_delta = T_STAR @ inv_pose(T_STAR @ PB)
+    t, q = targets_from_labels(torch.as_tensor(T_delta[None]), torch.as_tensor(P[None]))
+    assert float(t.abs().max()) < 1e-7  # no translation in the pivot frame
+    t_ee, _ = targets_from_labels(torch.as_tensor(T_delta[None]), torch.as_tensor(T_STAR[None]))
+    assert float(t_ee.abs().max()) > 0.005  # but several mm in E* (the lever arm)
+    # the model maps its pivot-frame output back to the motion in E that reaches the bottleneck
+    net = make_model("siamese", input_size=[32, 32], channels=[4, 4], fc_hidden=[8], pivot=list(pivot))
+    D = net.to_ee(t.double(), q.double())[0].numpy()
+    np.testing.assert_allclose((T_STAR @ PB) @ D, T_STAR, atol=1e-6)
+    # and the label back from the prediction
+    assert torch.allclose(prediction_to_label(t, q, torch.as_tensor(P[None])), torch.as_tensor(T_delta[None]), atol=1e-6)
+
+
+def test_pivot_must_be_three_coordinates():
+    from percept.models import make_model
+
+    with pytest.raises(ValueError, match="pivot"):
+        make_model("siamese", input_size=[32, 32], channels=[4], fc_hidden=[8], pivot=[0.0, 0.1])

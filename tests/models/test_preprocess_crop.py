@@ -33,3 +33,45 @@ def test_crop_moves_no_pixel_and_pairs_share_the_window():
     assert tuple(s["window"].tolist()) == (50, 85)  # A's box decides, not B's
     assert torch.equal(s["image_b"], img[:, 50:70, 85:115] + 1)
     np.testing.assert_allclose(s["corners_a"].numpy(), box(15.0, 10.0))
+
+
+def _det_sample(cu, cv, H=60, W=80):
+    img = torch.rand(3, H, W)
+    c = torch.tensor(box(cu, cv, 4.0), dtype=torch.float32)
+    kp = torch.tensor([[cu, cv], [cu + 20.0, cv], [cu, cv + 4.0], [cu - 4.0, cv]], dtype=torch.float32)
+    return {"image": img, "mask": torch.zeros(1, H, W), "corners": c, "keypoints": kp,
+            "keypoints_vis": torch.tensor([2, 2, 1, 2])}
+
+
+def test_object_crop_keeps_the_centre_and_moves_no_pixel():
+    from percept.models.training.data import object_crop
+
+    g = torch.Generator().manual_seed(0)
+    seen, out1 = set(), 0
+    for _ in range(40):
+        s = _det_sample(50.0, 30.0)
+        img = s["image"].clone()
+        o = object_crop(dict(s), (24, 32), g)
+        assert o["image"].shape == (3, 24, 32) and o["mask"].shape == (1, 24, 32)
+        du, dv = (s["corners"] - o["corners"])[0].tolist()
+        assert du == int(du) and dv == int(dv)  # a whole-pixel shift
+        assert torch.equal(o["image"], img[:, int(dv):int(dv) + 24, int(du):int(du) + 32])
+        cu, cv = o["corners"].mean(0).tolist()
+        assert 0 <= cu < 32 and 0 <= cv < 24
+        torch.testing.assert_close(o["keypoints"], s["keypoints"] - torch.tensor([du, dv]))
+        # a keypoint the window leaves out becomes "out of the image" (0); kp1, 20 px right of
+        # the centre, is left out by most windows
+        u, v = o["keypoints"].unbind(1)
+        inside = (u >= 0) & (u < 32) & (v >= 0) & (v < 24)
+        assert o["keypoints_vis"].tolist() == torch.where(inside, torch.tensor([2, 2, 1, 2]), 0).tolist()
+        out1 += int(not inside[1])
+        seen.add((du, dv))
+    assert len(seen) > 10  # the window is drawn, not fixed
+    assert 0 < out1 < 40
+
+
+def test_object_crop_refuses_a_crop_larger_than_the_input():
+    from percept.models.training.data import object_crop
+
+    with pytest.raises(ValueError, match="train_crop"):
+        object_crop(_det_sample(10.0, 10.0), (70, 32))

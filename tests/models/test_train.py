@@ -21,7 +21,7 @@ EXPERIMENTS = {"unet_ring": "ring_seg", "obb_keypoint": "obb_keypoints", "siames
                "siamese_whole": "pose_pairs"}
 #: small networks so one epoch is a fraction of a second on one core
 #: (the experiments' crop / input size are for the full-size datasets, not the 64 x 64 tiny ones)
-SMALL = {"unet_ring": ["model.base_channels=2"], "obb_keypoint": ["model.width=4", "data.image_size=null"],
+SMALL = {"unet_ring": ["model.base_channels=2"], "obb_keypoint": ["model.width=4", "data.image_size=null", "data.train_crop=[32,48]"],
          "siamese_ei": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]", "data.crop=null"],
          "siamese_whole": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]", "data.crop=null"]}
 

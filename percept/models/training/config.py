@@ -58,11 +58,16 @@ class DataConfig:
     (pose_pairs): pair only images of the same part and distractor group. crop (pose_pairs
     only): (h, w) px; instead of resizing, both images of a pair are cropped at full resolution
     to the window of image A's box (:func:`percept.models.preprocess.crop_pair`); the network
-    input is then ``crop`` (image_size must be unset)."""
+    input is then ``crop`` (image_size must be unset). train_crop (obb_keypoints only): (h, w) px;
+    each training image (after resizing to the input size) is cut to a random window of this
+    size holding the receptacle's centre (:func:`percept.models.training.data.object_crop`);
+    validation and test see the whole input. The detector is fully convolutional, so it trains
+    on the crop and runs on the whole frame: 3-4x fewer pixels per training step."""
 
     root: str = ""
     image_size: tuple[int, int] | None = None
     crop: tuple[int, int] | None = None
+    train_crop: tuple[int, int] | None = None
     batch_size: int = 8
     num_workers: int = 0
     val_fraction: float = 0.1
@@ -90,6 +95,10 @@ class DataConfig:
             if len(self.crop) != 2 or min(self.crop) < 1:
                 raise ValueError(f"data.crop must be [h, w] > 0 px, got {self.crop}")
             self.crop = (int(self.crop[0]), int(self.crop[1]))
+        if self.train_crop is not None:
+            if len(self.train_crop) != 2 or min(self.train_crop) < 1:
+                raise ValueError(f"data.train_crop must be [h, w] > 0 px, got {self.train_crop}")
+            self.train_crop = (int(self.train_crop[0]), int(self.train_crop[1]))
 
 
 @dataclass

@@ -109,13 +109,43 @@ def color_jitter(img: torch.Tensor, cfg: AugmentConfig, g: torch.Generator | Non
     return out.clamp_(0, 1)
 
 
+def object_crop(s: dict, crop: tuple[int, int], g: torch.Generator | None = None) -> dict:
+    """Cut one obb_keypoints sample to a random (h, w) = ``crop`` window that holds the centre
+    of its receptacle's box (mean of the corners; where that centre lies outside the image, the
+    window nearest it), in place. Images and masks are sliced (no resampling); corners and
+    keypoints are shifted into the window; a keypoint that falls outside it becomes visibility 0
+    ("out of the image"), as in the dataset's own edge views. Returns the sample."""
+    H, W = s["image"].shape[-2:]
+    h, w = int(crop[0]), int(crop[1])
+    if h > H or w > W:
+        raise ValueError(f"data.train_crop {h}x{w} px is larger than the {H}x{W} network input")
+    cu, cv = (float(x) for x in s["corners"].reshape(-1, 2).mean(0))
+    def start(c: float, n: int, size: int) -> int:
+        lo = int(np.clip(np.floor(c) - n + 1, 0, size - n))  # the centre's pixel at the window's last pixel
+        hi = int(np.clip(np.floor(c), 0, size - n))  # ... at its first
+        return lo + int(torch.randint(hi - lo + 1, (), generator=g))
+    r0, c0 = start(cv, h, H), start(cu, w, W)
+    for k in ("image", "mask", "depth"):
+        if k in s:
+            s[k] = s[k][..., r0:r0 + h, c0:c0 + w]
+    shift = torch.tensor([c0, r0], dtype=torch.float32)
+    for k in ("corners", "keypoints"):
+        s[k] = s[k] - shift
+    kp = s["keypoints"]
+    inside = (kp[:, 0] >= 0) & (kp[:, 0] < w) & (kp[:, 1] >= 0) & (kp[:, 1] < h)
+    s["keypoints_vis"] = torch.where(inside, s["keypoints_vis"], torch.zeros_like(s["keypoints_vis"]))
+    return s
+
+
 class Prepared(Dataset):
     """A dataset (or subset) with resizing and, for training, augmentation applied per item.
-    Only tensor entries the training needs are passed on (collation stays cheap)."""
+    Only tensor entries the training needs are passed on (collation stays cheap).
+    train_crop: (h, w) random object crop (:func:`object_crop`) after resizing, or None."""
 
     def __init__(self, base: Dataset, size: tuple[int, int], augment: AugmentConfig | None, masked: bool = True,
-                 crop: bool = False):
+                 crop: bool = False, train_crop: tuple[int, int] | None = None):
         self.base, self.size, self.augment, self.masked, self.crop = base, size, augment, masked, crop
+        self.train_crop = train_crop
 
     def __len__(self) -> int:
         return len(self.base)
@@ -123,6 +153,8 @@ class Prepared(Dataset):
     def __getitem__(self, i: int) -> dict:
         s = dict(self.base[i])
         s = crop_pair(s, self.size) if self.crop else resize_sample(s, self.size)
+        if self.train_crop is not None:
+            s = object_crop(s, self.train_crop)
         if self.augment is not None and self.augment.enabled:
             for k, mk in (("image", None), ("image_a", "mask_a"), ("image_b", "mask_b")):
                 if k in s:
@@ -162,7 +194,8 @@ class PerceptDataModule(pl.LightningDataModule):
                     base = eval_pairs(base, cfg.eval_pairs, [cfg.split_seed, SPLITS.index(name)])
             else:
                 base = Subset(DATASETS[self.kind](cfg.root), self.split[name].tolist())
-            self.sets[name] = Prepared(base, self.size, aug, cfg.masked, crop=cfg.crop is not None)
+            self.sets[name] = Prepared(base, self.size, aug, cfg.masked, crop=cfg.crop is not None,
+                                       train_crop=cfg.train_crop if name == "train" else None)
 
     def _loader(self, name: str, shuffle: bool) -> DataLoader:
         ds = self.sets[name]

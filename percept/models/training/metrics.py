@@ -136,14 +136,19 @@ def _euler_deg(R: np.ndarray) -> np.ndarray:
 
 
 def pose_records(t: torch.Tensor, q: torch.Tensor, T_delta: torch.Tensor, T_star: torch.Tensor,
-                 distractors: torch.Tensor) -> dict:
-    """Predicted (t (N, 3) m, q (N, 4)) in E*, label T_delta (N, 4, 4) in H, T* (N, 4, 4) of
-    each pair's class, distractor flag (N,) -> per-pair true and error values (mm, deg)."""
+                 distractors: torch.Tensor, pivot=None) -> dict:
+    """Predicted (t (N, 3) m, q (N, 4)) in the regression frame, label T_delta (N, 4, 4) in H,
+    that frame T_star (N, 4, 4) of each pair's class (:func:`percept.models.siamese.regression_frame`),
+    distractor flag (N,), the frame's pivot in E* (m) -> per-pair true and error values (mm,
+    deg), in the regression frame; ``true_ee_mm``: the true translation in E* (pivot moved
+    back), by which "near the bottleneck" is judged."""
     t_true, q_true = targets_from_labels(T_delta.cpu(), T_star.cpu())
     D_true = tq_to_pose(t_true.double(), q_true.double()).numpy()
     D_pred = tq_to_pose(t.detach().cpu().double(), q.detach().cpu().double()).numpy()
     R_err = np.transpose(D_true[:, :3, :3], (0, 2, 1)) @ D_pred[:, :3, :3]
-    return {"true_mm": 1000 * D_true[:, :3, 3], "true_deg": _euler_deg(D_true[:, :3, :3]),
+    p = np.zeros(3) if pivot is None else np.asarray(pivot, np.float64)
+    t_ee = D_true[:, :3, 3] + p - D_true[:, :3, :3] @ p  # Tp D inv(Tp)
+    return {"true_mm": 1000 * D_true[:, :3, 3], "true_deg": _euler_deg(D_true[:, :3, :3]), "true_ee_mm": 1000 * t_ee,
             "err_mm": 1000 * np.abs(D_pred[:, :3, 3] - D_true[:, :3, 3]), "err_deg": np.abs(_euler_deg(R_err)),
             "distractors": distractors.cpu().numpy().astype(bool)}
 
@@ -160,7 +165,7 @@ def _medians(prefix: str, err_mm: np.ndarray, err_deg: np.ndarray) -> dict:
 def summarise_pose(r: dict) -> dict:
     """Medians per axis for range in (all, near) x distractors in (all, with, without), for
     the model and for predicting zero; keys ``<range>_<set>_[zero_]<axis>``, plus counts."""
-    near = (np.abs(r["true_mm"]) <= NEAR_MM).all(1) & (np.abs(r["true_deg"]) <= NEAR_DEG).all(1)
+    near = (np.abs(r.get("true_ee_mm", r["true_mm"])) <= NEAR_MM).all(1) & (np.abs(r["true_deg"]) <= NEAR_DEG).all(1)
     out = {}
     for rng_name, rsel in (("all", np.ones_like(near)), ("near", near)):
         for set_name, ssel in (("all", np.ones_like(near)), ("distr", r["distractors"]), ("clean", ~r["distractors"])):

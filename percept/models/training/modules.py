@@ -20,6 +20,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from percept.models.training import metrics as M
+from percept.models.siamese import regression_frame
 from percept.models.training.config import OptimConfig
 
 
@@ -132,13 +133,14 @@ class DetModule(_Base):
 
 
 class PoseModule(_Base):
-    """Siamese pose-offset net on pose_pairs: the seed's loss on the motion D in E* (targets
-    from the label T_delta and the class's bottleneck pose T*, percept.models.siamese).
+    """Siamese pose-offset net on pose_pairs: the seed's loss on the motion in the network's
+    regression frame (E*'s axes at the model's pivot; targets from the label T_delta and the
+    class's bottleneck pose T*, percept.models.siamese).
     T_star (C, 4, 4): per class; distractor_group (N_images,): per sample of the dataset."""
 
     def __init__(self, net, optim, max_epochs, T_star: np.ndarray, distractor_group: np.ndarray):
         super().__init__(net, optim, max_epochs)
-        self.T_star = torch.as_tensor(np.asarray(T_star, np.float64))
+        self.T_star = regression_frame(torch.as_tensor(np.asarray(T_star, np.float64)), net.config.pivot)
         self.groups = torch.as_tensor(np.asarray(distractor_group).astype(bool))
 
     def step(self, batch, with_records):
@@ -149,7 +151,7 @@ class PoseModule(_Base):
         if not with_records:
             return loss, None
         distr = self.groups[batch["index_b"].cpu()]
-        return loss, M.pose_records(t, q, batch["T_delta"], T_star, distr)
+        return loss, M.pose_records(t, q, batch["T_delta"], T_star, distr, self.net.config.pivot)
 
     def summarise(self, records):
         return M.summarise_pose(records)

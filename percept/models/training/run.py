@@ -31,6 +31,7 @@ import yaml
 from percept.data.readers import DatasetReader
 from percept.models.base import MODELS
 from percept.models.checkpoint import CheckpointMeta, save_checkpoint
+from percept.models.siamese import receptacle_pivot
 from percept.models.training.config import TrainConfig, train_config_to_dict
 from percept.models.training.data import PerceptDataModule, dataset_info, round_size
 from percept.models.training.modules import MODULES
@@ -57,6 +58,8 @@ def input_size(cfg: TrainConfig, image_size: tuple[int, int]) -> tuple[int, int]
         if cfg.model_name != "siamese":
             raise ValueError(f"data.crop is for the siamese model (pose_pairs), not {cfg.model_name!r}")
         return tuple(cfg.data.crop)
+    if cfg.data.train_crop is not None and cfg.model_name != "obb_keypoint":
+        raise ValueError(f"data.train_crop is for the obb_keypoint detector, not {cfg.model_name!r}")
     if cfg.data.image_size is not None:
         return tuple(cfg.data.image_size)
     multiple = {"unet": 16, "obb_keypoint": getattr(cfg.model, "stride", 4)}.get(cfg.model_name, 1)
@@ -69,7 +72,10 @@ def build_module(cfg: TrainConfig, dm: PerceptDataModule) -> pl.LightningModule:
     """The model (from cfg.model; a Siamese net's input_size follows the data) in its Lightning module."""
     model_cfg = cfg.model
     if cfg.model_name == "siamese":
-        model_cfg = from_dict(type(model_cfg), {**to_plain(model_cfg), "input_size": list(dm.size)}, "model")
+        plain = {**to_plain(model_cfg), "input_size": list(dm.size)}
+        if plain.get("pivot") is None:  # the receptacle, seen from the bottleneck (percept.models.siamese)
+            plain["pivot"] = list(receptacle_pivot([c["T_HE_bottleneck"] for c in dm.info["meta"]["classes"]]))
+        model_cfg = from_dict(type(model_cfg), plain, "model")
     net = MODELS.get(cfg.model_name)(model_cfg)
     cls = MODULES[cfg.model_name]
     if cfg.model_name == "obb_keypoint":
