@@ -10,7 +10,10 @@ Stages, all from the hand camera's images (``camera``, RGB-D at 640 x 480, the
    (:mod:`percept.control.ea_ctfvs_coarse`); with the believed hand-eye calibration and the
    bottleneck file's ``T_KE`` the coarse bottleneck pose ``T_BE = T_BE_now T_EC T_CK T_KE``
    is reached in one open-loop move. No detection in ``detect_attempts`` frames: the episode
-   fails with :class:`ReceptacleNotDetected` (a recorded reason, not a crash).
+   fails with :class:`ReceptacleNotDetected` (a recorded reason, not a crash). Then, once,
+   the polarity test (``polarity_check``, :mod:`percept.control.ea_ctfvs_polarity`): a second
+   look from the coarse pose turned half a turn about the receptacle's face normal, keeping
+   the view that matches the bottleneck image better.
 2. ``fine`` (Algorithm 2): once the end-effector has settled, the live image (OBB-masked by
    the detector's box for M_ei) and the stored bottleneck image go through the Siamese net
    (:class:`~percept.perception.learned.PoseOffsetEstimator`), whose offset ``D`` is the
@@ -18,8 +21,14 @@ Stages, all from the hand camera's images (``camera``, RGB-D at 640 x 480, the
    ``R = dR R, t = dt + t``, written in E) until the predicted offset is under
    ``t_threshold`` and ``r_threshold_deg`` or ``max_iterations`` moves were made; then it
    inserts (the trace says which). The per-iteration offsets are the trace.
-3. ``insert``: the predefined move, down by the bottleneck height along the world z axis
-   (the seed's "12 cm downward along the Z-axis from the world frame"), vision-free. Our robot
+3. ``insert``: the predefined move, down by the bottleneck height, vision-free: along the
+   tool axis (``descend="tool"``, the default) or, as the seed words it, "12 cm downward
+   along the Z-axis from the world frame" (``descend="world"``). Why the tool axis: the Siamese
+   net estimates the receptacle's position in the hand frame well and the hand's tilt about
+   the receptacle poorly (:mod:`percept.models.siamese`, regression frame), so the servo
+   ends with the receptacle on the tool axis but the hand possibly tilted by a fraction of a
+   degree; going down the tool axis then meets the hole centred and slightly tilted, while
+   going down world z misses it by 2.4 mm per degree of tilt (13.6 cm lever). Our robot
    is impedance-controlled (500 N/m), not position-stiff like the seed's arm, so the move is the
    shared scripted descent (:class:`~percept.control.base.ScriptedInsertion`: the set-point
    goes on past the believed seated pose and presses the plug onto its stop).
@@ -38,6 +47,7 @@ import numpy as np
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
+from percept.control.ea_ctfvs_polarity import box_aligned_ncc
 from percept.control.motion import step_toward
 from percept.geometry.se3 import interpolate_pose, make_pose, pose_error
 from percept.geometry.so3 import rot_z
@@ -69,11 +79,13 @@ class EaCtfvsConfig(ScriptConfig):
     image (s); settle_tol: the measured pose must also be within this (m) of the set-point.
     v_servo, w_servo: speed limits of the coarse and servo moves (m/s, rad/s). threads: torch
     threads of the networks (None: torch's default). polarity_check: after the coarse move,
-    compare the live box with the bottleneck image's, as it is and turned by 180 deg
-    (:func:`~percept.control.ea_ctfvs_coarse.polarity_check`), and turn the coarse pose half a
-    turn about the face normal when the turned one matches better (once). Off by default: on
-    rendered bottleneck views it has not told a half-turned D-sub yet (dsub_a1 at 179 deg:
-    NCC 0.39 as it is, -0.09 turned), so it is offered, not relied on."""
+    test the detector's polarity once: "two_views" (:mod:`~percept.control.ea_ctfvs_polarity`:
+    look from the coarse pose and from it turned half a turn about the face normal, keep the
+    view whose box-aligned image matches the bottleneck image better); "turned_reference"
+    (compare one view with the bottleneck image as it is and turned by 180 deg,
+    :func:`~percept.control.ea_ctfvs_coarse.polarity_check`; on rendered views it has not told
+    a half-turned D-sub: dsub_a1 at 179 deg gave NCC 0.39 as it is, -0.09 turned); "off". descend: the axis of
+    the final move, "tool" (E's z axis, the default) or "world" (the seed's world z)."""
 
     checkpoint_params = ("bottleneck", "detector", "siamese")
 
@@ -93,7 +105,8 @@ class EaCtfvsConfig(ScriptConfig):
     v_servo: float = 0.1
     w_servo: float = 0.5
     threads: int | None = 1
-    polarity_check: bool = False
+    polarity_check: str = "two_views"
+    descend: str = "tool"
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -101,6 +114,10 @@ class EaCtfvsConfig(ScriptConfig):
             raise ValueError("max_iterations must be >= 0 and detect_attempts >= 1")
         if not 0 < self.gain <= 1:
             raise ValueError(f"gain must be in (0, 1], got {self.gain}")
+        if self.polarity_check not in ("two_views", "turned_reference", "off"):
+            raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
+        if self.descend not in ("tool", "world"):
+            raise ValueError(f"descend must be 'tool' or 'world', got {self.descend!r}")
 
 
 @register_controller("ea_ctfvs")
@@ -144,7 +161,8 @@ class EaCtfvsController:
         self._reached_at: float | None = None
         self.converged = False
         self.T_BK: np.ndarray | None = None
-        self.polarity_done = not (self.cfg.coarse and self.cfg.polarity_check)
+        self.polarity_done = not (self.cfg.coarse and self.cfg.polarity_check != "off")
+        self._pol_first: tuple[float, np.ndarray] | None = None  # two_views: (score, T_BK) of the first view
         self._trace = {"pred_t_mm": [], "pred_r_deg": [], "pred_dx_mm": [], "pred_dy_mm": [], "pred_dz_mm": [],
                        "polarity_ncc": [], "polarity_ncc_turned": []}
 
@@ -206,15 +224,9 @@ class EaCtfvsController:
             self._reached_at = obs.t  # wait one more settle period and look again
             return self._hold("fine")
         if not self.polarity_done:
-            self.polarity_done = True
-            turned, ncc, ncc_t = polarity_check(rgb, corners, self.bn.rgb, self.bn.corners)
-            self._trace["polarity_ncc"].append(ncc)
-            self._trace["polarity_ncc_turned"].append(ncc_t)
-            if turned:  # the detector's corner order was half a turn off: so was the coarse pose
-                self.T_BK = self.T_BK @ make_pose(rot_z(np.pi))
-                self.goal = self.T_BK @ self.bn.T_KE
-                self.phase, self._reached_at = "coarse", None
-                return self._hold("coarse")
+            action = self._polarity(rgb, corners)
+            if action is not None:
+                return action
         off = self.siamese(self.reference, rgb, corners)
         t_mm = 1e3 * float(np.linalg.norm(off.t))
         r_deg = float(np.rad2deg(2 * np.arccos(np.clip(abs(off.q[0]), 0.0, 1.0))))
@@ -231,8 +243,35 @@ class EaCtfvsController:
         self._reached_at = None
         return self._hold("fine")
 
+    def _turn_to(self, T_BK: np.ndarray) -> Action:
+        """Move (open loop, as the coarse move) to the bottleneck pose of keypoint frame T_BK."""
+        self.T_BK = T_BK
+        self.goal = self.T_BK @ self.bn.T_KE
+        self.phase, self._reached_at = "coarse", None
+        return self._hold("coarse")
+
+    def _polarity(self, rgb: np.ndarray, corners: np.ndarray) -> Action | None:
+        """The polarity test (``polarity_check``): an Action to move for it, or None to go on servoing."""
+        half = make_pose(rot_z(np.pi))  # half a turn about K's z (the face normal) through its origin
+        if self.cfg.polarity_check == "turned_reference":
+            self.polarity_done = True
+            turned, ncc, ncc_t = polarity_check(rgb, corners, self.bn.rgb, self.bn.corners)
+            self._trace["polarity_ncc"].append(ncc)
+            self._trace["polarity_ncc_turned"].append(ncc_t)
+            return self._turn_to(self.T_BK @ half) if turned else None
+        score = box_aligned_ncc(rgb, corners, self.bn.rgb, self.bn.corners)
+        score = score if np.isfinite(score) else -np.inf
+        if self._pol_first is None:  # first view taken: look from the half-turned pose
+            self._pol_first = (score, self.T_BK.copy())
+            self._trace["polarity_ncc"].append(score)
+            return self._turn_to(self.T_BK @ half)
+        self.polarity_done = True
+        self._trace["polarity_ncc_turned"].append(score)
+        first_score, first_T_BK = self._pol_first
+        return None if score > first_score else self._turn_to(first_T_BK)
+
     def _start_insert(self, obs: Observation) -> Action:
-        up = np.array([0.0, 0.0, 1.0])
+        up = obs.T_BE[:3, 2].copy() if self.cfg.descend == "tool" else np.array([0.0, 0.0, 1.0])
         self.T_seated = obs.T_BE.copy()
         self.T_seated[:3, 3] -= self.bn.height * up  # the predefined move: straight down by the bottleneck height
         self.up = up

@@ -61,3 +61,38 @@ def test_one_episode_with_the_shipped_checkpoints_runs_every_stage():
     if not (rec["failure"] or "").startswith("controller raised: ReceptacleNotDetected"):
         assert "coarse" in phases and "fine" in phases and "descend" in phases, phases
         assert 1 <= len(rec["trace"]["pred_t_mm"]) <= 4
+
+
+@pytest.mark.parametrize("second_better", [True, False])
+def test_two_view_polarity_keeps_the_better_view(tmp_path, monkeypatch, second_better):
+    """The two-view test looks again from the half-turned pose and keeps it only when it scores
+    higher; otherwise the hand goes back to the first view. Scores are scripted here
+    (tests/control/test_ea_ctfvs_parts.py tests the score itself)."""
+    import percept.control.ea_ctfvs as E
+    from percept.geometry.se3 import make_pose
+    from percept.geometry.so3 import rot_z
+
+    scores = iter([0.3, 0.6 if second_better else 0.1])
+    monkeypatch.setattr(E, "box_aligned_ncc", lambda *a: next(scores))
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg = E.EaCtfvsConfig(polarity_check="two_views")
+    c.bn = Bottleneck("dsub_a1", np.zeros((4, 4, 3), np.uint8), np.zeros((4, 2)), make_pose(t=[0, 0, 0.1]),
+                      np.eye(4), 0.12, {})
+    c.T_BK = make_pose(rot_z(0.2), [0.4, 0.1, 0.0])
+    c.setpoint = np.eye(4)
+    c.polarity_done, c._pol_first = False, None
+    c._trace = {"polarity_ncc": [], "polarity_ncc_turned": []}
+    first = c.T_BK.copy()
+    act = c._polarity(None, None)
+    assert act is not None and c.phase == "coarse" and not c.polarity_done
+    np.testing.assert_allclose(c.T_BK, first @ make_pose(rot_z(np.pi)), atol=1e-12)
+    np.testing.assert_allclose(c.goal, c.T_BK @ c.bn.T_KE)
+    act = c._polarity(None, None)
+    assert c.polarity_done and c._trace == {"polarity_ncc": [0.3], "polarity_ncc_turned": [0.6 if second_better else 0.1]}
+    if second_better:
+        assert act is None  # servo on from the turned view
+        np.testing.assert_allclose(c.T_BK, first @ make_pose(rot_z(np.pi)), atol=1e-12)
+    else:
+        assert act is not None and c.phase == "coarse"
+        np.testing.assert_allclose(c.T_BK, first)
+        np.testing.assert_allclose(c.goal, first @ c.bn.T_KE)

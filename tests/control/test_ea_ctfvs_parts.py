@@ -141,3 +141,30 @@ def test_polarity_check_tells_a_half_turned_box():
     assert polarity_check(img, box, img, box)[0] is False
     ok, ncc, ncc_t = polarity_check(shifted, box + [-2, 3], img, box)
     assert ok is False and ncc > 0.9 > ncc_t
+
+
+def test_box_aligned_ncc_scores_the_same_polarity_above_the_half_turn():
+    import cv2
+
+    from percept.control.ea_ctfvs_polarity import box_aligned_ncc, box_axis
+
+    rng = np.random.default_rng(4)
+    ref = np.full((200, 240, 3), 90, np.uint8)
+    box = np.array([[100.0, 60.0], [140.0, 60.0], [140.0, 140.0], [100.0, 140.0]])
+    patch = cv2.GaussianBlur(rng.integers(0, 255, (80, 40), dtype=np.uint8), (5, 5), 1.5)[..., None].repeat(3, 2)
+    patch[:15] = 240  # a bright end: the polarity
+    ref[60:140, 100:140] = patch
+    # the live view: the same scene rotated by 7 deg and scaled by 1.05 about (120, 100), moved
+    M = cv2.getRotationMatrix2D((120.0, 100.0), 7.0, 1.05)
+    M[:, 2] += [6.0, -4.0]
+    live = cv2.warpAffine(ref, M, (240, 200), borderValue=(90, 90, 90))
+    live_box = box @ M[:, :2].T + M[:, 2]
+    half = cv2.getRotationMatrix2D(tuple(live_box.mean(0)), 180.0, 1.0)
+    live_turned = cv2.warpAffine(live, half, (240, 200), borderValue=(90, 90, 90))
+    turned_box = live_box @ half[:, :2].T + half[:, 2]  # the same box, its corner order turned
+    right = box_aligned_ncc(live, live_box, ref, box)
+    wrong = box_aligned_ncc(live_turned, turned_box, ref, box)
+    assert right > 0.9 and wrong < 0.5
+    # the box's own corner order (its polarity) does not enter the alignment
+    assert box_aligned_ncc(live, np.roll(live_box, 2, 0), ref, box) == pytest.approx(right, abs=1e-6)
+    assert box_axis(box)[1] == pytest.approx(80.0)
