@@ -8,3 +8,4 @@ wing_w: null
 wing_eps: null
 backbone: null
 backbone_weights: null
+class_head: null   # true: one objectness heat map + class logits (cross-entropy); false: a heat map per class

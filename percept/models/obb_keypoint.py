@@ -10,7 +10,15 @@ pixels [j s, (j+1) s) x [i s, (i+1) s), its centre at ((j + 0.5) s, (i + 0.5) s)
 predicts
 
 * ``heatmap`` (N, num_classes, h, w): logits of "an object's centre (mean of its four
-  corners) lies in this cell", trained against Gaussian bumps (focal loss);
+  corners) lies in this cell", trained against Gaussian bumps (focal loss); with
+  ``class_head`` one channel (any receptacle) and
+* ``classes`` (N, num_classes, h, w) (``class_head`` only): class logits, trained by
+  cross-entropy at the object's centre cell (YOLO's objectness + class split). Measured on
+  obb_keypoints at 320 x 240 after 12 epochs: with a heat map per class every clear view
+  was found (score >= 0.1) but only 74 % with the right class, although the three D-subs'
+  boxes differ plainly in aspect ratio (flange 31 / 39 / 53 mm on one 12 mm height): the
+  three per-class focal losses each learn their own peak and compete near the centre, while
+  one cross-entropy learns the choice directly;
 * ``corners`` (N, 8, h, w) and ``keypoints`` (N, 8, h, w): each point's (u, v) minus the cell
   centre, in units of ``offset_scale`` px (channel 2k is u of point k, 2k+1 its v);
 * ``visibility`` (N, 12, h, w): logits of the three visibility states of each keypoint
@@ -69,7 +77,9 @@ class ObbKeypointConfig:
     sigma_frac, min_sigma: Gaussian of the target heat map, sigma = max(min_sigma,
     sigma_frac * sqrt(box area)) in cells. wing_w, wing_eps: Wing loss parameters (px).
     loss weights: heatmap_weight, corner_weight (L1, px), keypoint_weight (Wing, px),
-    visibility_weight (cross-entropy), polarity_weight (binary cross-entropy). score_threshold, max_detections: for decode().
+    visibility_weight (cross-entropy), polarity_weight (binary cross-entropy), class_weight
+    (cross-entropy of the class head). class_head: one objectness heat map plus class logits
+    (True) or a heat map per class (False, CenterNet's). score_threshold, max_detections: for decode().
     backbone: optional torchvision model name used as the encoder (e.g. "resnet18"),
     backbone_weights: a local state_dict file for it (nothing is downloaded)."""
 
@@ -87,6 +97,8 @@ class ObbKeypointConfig:
     keypoint_weight: float = 0.1
     visibility_weight: float = 0.2
     polarity_weight: float = 0.5
+    class_weight: float = 1.0
+    class_head: bool = False
     score_threshold: float = 0.3
     max_detections: int = 10
     backbone: str | None = None
@@ -129,8 +141,10 @@ class ObbKeypointNet(nn.Module):
             self.lateral = nn.ModuleList([nn.Conv2d(c, 2 * w, 1)])
             self.enc = None
         self.neck = _conv(2 * w, 2 * w)
-        n_out = {"heatmap": cfg.num_classes, "corners": 2 * N_POINTS, "keypoints": 2 * N_POINTS,
-                 "visibility": N_VIS * N_POINTS, "polarity": 1}
+        n_out = {"heatmap": 1 if cfg.class_head else cfg.num_classes, "corners": 2 * N_POINTS,
+                 "keypoints": 2 * N_POINTS, "visibility": N_VIS * N_POINTS, "polarity": 1}
+        if cfg.class_head:
+            n_out["classes"] = cfg.num_classes
         self.heads = nn.ModuleDict({k: nn.Sequential(_conv(2 * w, 2 * w), nn.Conv2d(2 * w, n, 1))
                                     for k, n in n_out.items()})
         # prior of ~1 % object cells, so the focal loss starts small (CenterNet's initialisation)
@@ -257,8 +271,12 @@ def detection_loss(outputs: dict, targets: dict, cfg: ObbKeypointConfig) -> tupl
     vis = (ce.reshape(valid.shape + (N_POINTS,)) * vm).sum() / (nv * N_POINTS)
     pol = (F.binary_cross_entropy_with_logits(p_pred, flip.float(), reduction="none") * vm[..., 0]).sum() / nv
     parts = {"heatmap": hm, "corners": corner, "keypoints": kp, "visibility": vis, "polarity": pol}
+    if "classes" in outputs:
+        ce_c = F.cross_entropy(_gather(outputs["classes"], targets["ind"]).reshape(-1, cfg.num_classes),
+                               targets["class"].reshape(-1), reduction="none")
+        parts["class"] = (ce_c.reshape(valid.shape) * vm[..., 0]).sum() / nv
     total = (cfg.heatmap_weight * hm + cfg.corner_weight * corner + cfg.keypoint_weight * kp
-             + cfg.visibility_weight * vis + cfg.polarity_weight * pol)
+             + cfg.visibility_weight * vis + cfg.polarity_weight * pol + cfg.class_weight * parts.get("class", 0.0))
     return total, parts
 
 
@@ -300,7 +318,7 @@ def encode_targets(labels: dict, image_size: tuple[int, int], cfg: ObbKeypointCo
     area = 0.5 * (x * y.roll(-1, -1) - x.roll(-1, -1) * y).sum(-1).abs() / s ** 2
     sigma = torch.clamp(cfg.sigma_frac * area.sqrt(), min=cfg.min_sigma)  # (N, M) cells
 
-    heat = torch.zeros(n, cfg.num_classes, h, w)
+    heat = torch.zeros(n, 1 if cfg.class_head else cfg.num_classes, h, w)
     jj = torch.arange(w, dtype=torch.float32) + 0.5
     ii = torch.arange(h, dtype=torch.float32) + 0.5
     for b in range(n):
@@ -313,8 +331,9 @@ def encode_targets(labels: dict, image_size: tuple[int, int], cfg: ObbKeypointCo
             cu, cv = centre[b, k] / s
             g = torch.exp(-((jj[None, :] - cu) ** 2 + (ii[:, None] - cv) ** 2) / (2 * sigma[b, k] ** 2))
             g.view(-1)[ind[b, k]] = 1.0
-            heat[b, c] = torch.maximum(heat[b, c], g)
-    return {"heatmap": heat, "ind": ind, "valid": valid,
+            ch = 0 if cfg.class_head else c
+            heat[b, ch] = torch.maximum(heat[b, ch], g)
+    return {"heatmap": heat, "ind": ind, "valid": valid, "class": cls.clamp(min=0),
             "corners": (corners - cell_px[:, :, None, :]).reshape(n, m, 2 * N_POINTS),
             "keypoints": (kps - cell_px[:, :, None, :]).reshape(n, m, 2 * N_POINTS),
             "visibility": vis}
@@ -323,13 +342,16 @@ def encode_targets(labels: dict, image_size: tuple[int, int], cfg: ObbKeypointCo
 def decode(outputs: dict, stride: int, offset_scale: float, score_threshold: float = 0.3,
            max_detections: int = 10) -> list[list[Detection]]:
     """Network outputs -> per image, detections sorted by score (local heat-map maxima over a
-    3x3 window, over all classes, with sigmoid score >= ``score_threshold``)."""
+    3x3 window, over all classes, with sigmoid score >= ``score_threshold``; with a class head
+    the objectness peaks, each named by its cell's most likely class)."""
     heat = torch.sigmoid(outputs["heatmap"].detach().float())
     n, C, h, w = heat.shape
     peaks = heat * (F.max_pool2d(heat, 3, 1, 1) == heat)
     k = min(max_detections, C * h * w)
     scores, flat = peaks.reshape(n, -1).topk(k, dim=1)
     cls, cell = flat // (h * w), flat % (h * w)
+    if "classes" in outputs:  # one objectness map: the class head names the class
+        cls = _gather(outputs["classes"].detach().float(), cell).argmax(-1)
     centre = torch.stack([(cell % w).float() + 0.5, (cell // w).float() + 0.5], -1) * stride  # (N, k, 2)
     corners = _gather(outputs["corners"].detach().float(), cell).reshape(n, k, N_POINTS, 2) * offset_scale + centre[:, :, None]
     kps = _gather(outputs["keypoints"].detach().float(), cell).reshape(n, k, N_POINTS, 2) * offset_scale + centre[:, :, None]

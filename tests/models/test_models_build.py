@@ -113,10 +113,11 @@ def test_unet_overfits_one_batch():
     assert last < first / 10, (first, last)
 
 
-def test_obb_keypoint_overfits_one_batch():
+@pytest.mark.parametrize("class_head", [False, True])
+def test_obb_keypoint_overfits_one_batch(class_head):
     g = torch.Generator().manual_seed(0)
     x = torch.rand(2, 3, 32, 32, generator=g)
-    m = make_model("obb_keypoint", width=8).train()
+    m = make_model("obb_keypoint", width=8, class_head=class_head).train()
     tg = m.encode_targets(det_labels(2, 32, 32, g), (32, 32))
     first, last = _overfit(m, lambda: m.loss(m(x), tg)[0], 300, 1e-2)
     assert last < first / 10, (first, last)

@@ -128,3 +128,28 @@ def test_a_box_turned_by_180_deg_costs_no_corner_loss_and_decodes_back():
     out["polarity"].view(1, 1, -1)[0, 0, i] = -10.0  # wrong polarity: a large polarity loss
     assert float(net.loss(out, tg)[1]["polarity"]) > 5
     assert torch.equal(turn_keypoints(turn_keypoints(kps.reshape(1, 8))), kps.reshape(1, 8))
+
+
+def test_class_head_round_trip_names_the_class_from_its_own_logits():
+    g = torch.Generator().manual_seed(5)
+    H, W = 120, 160
+    model = make_model("obb_keypoint", width=8, class_head=True)
+    cfg = model.config
+    labels = det_labels(6, H, W, g)
+    tg = encode_targets(labels, (H, W), cfg)
+    assert tg["heatmap"].shape == (6, 1, 30, 40)  # one objectness map for every class
+    assert tg["class"][:, 0].tolist() == labels["class_id"].tolist()
+    out = outputs_from_targets(tg, 1, 30, 40, cfg.offset_scale)
+    classes = torch.zeros(6, 3, 30 * 40)
+    for b in range(6):
+        classes[b, int(labels["class_id"][b]), int(tg["ind"][b, 0])] = 8.0
+    out["classes"] = classes.reshape(6, 3, 30, 40)
+    dets = model.decode(out, score_threshold=0.5)
+    assert [d[0].class_id for d in dets] == labels["class_id"].tolist()
+    # the class loss is zero-ish for right logits and large when every class is shifted by one
+    out["polarity"] = torch.zeros(6, 1, 30, 40)
+    _, parts = model.loss(out, tg)
+    tg_wrong = dict(tg, **{"class": (tg["class"] + 1) % 3})
+    _, parts_wrong = model.loss(out, tg_wrong)
+    assert float(parts["class"]) < 0.01 < 5.0 < float(parts_wrong["class"])
+    assert set(model(torch.rand(1, 3, 32, 32))) == {"heatmap", "corners", "keypoints", "visibility", "polarity", "classes"}
