@@ -18,10 +18,12 @@ transform that maps its box onto the bottleneck image's box (centre, long-axis a
 normalised cross-correlation of the grey levels inside the bottleneck box
 (:func:`box_aligned_ncc`). The higher score wins.
 
-Measured (a throwaway probe: true boxes, coarse errors of up to 3 mm, 2 deg tilt, 4 deg yaw,
-6 poses per part): right on every pose for dsub_a1 and dsub_a2 (scores 0.4-0.65 against
-0.0-0.3); dsub_a3 (DB-25, whose 39 mm shell makes the same 2.8 mm trapezoid relatively smaller
-and whose far end the held plug hides) right on 5 of 6, with margins of 0.00-0.14.
+Measured (a throwaway probe: true boxes, coarse errors of up to 3 mm, 2 deg tilt and 4 deg yaw,
+6 poses per part): right on every pose for dsub_a1 and dsub_a2 (scores 0.46-0.87 against
+0.24-0.40); dsub_a3 (DB-25, whose 39 mm shell makes the same 2.8 mm trapezoid relatively
+smaller, and whose far end the held plug hides) right on 5 of 6, by margins of 0.002-0.14, and
+wrong by 0.03 on the sixth. The unaligned box-centred crops of the single-view test gave the
+same verdicts for dsub_a1 / a2 with smaller margins and 4 of 6 for dsub_a3.
 """
 from __future__ import annotations
 
