@@ -21,14 +21,18 @@ Stages, all from the hand camera's images (``camera``, RGB-D at 640 x 480, the
    ``R = dR R, t = dt + t``, written in E) until the predicted offset is under
    ``t_threshold`` and ``r_threshold_deg`` or ``max_iterations`` moves were made; then it
    inserts (the trace says which). The per-iteration offsets are the trace.
-3. ``insert``: the predefined move, down by the bottleneck height, vision-free: along the
-   tool axis (``descend="tool"``, the default) or, as the seed words it, "12 cm downward
-   along the Z-axis from the world frame" (``descend="world"``). Why the tool axis: the Siamese
-   net estimates the receptacle's position in the hand frame well and the hand's tilt about
-   the receptacle poorly (:mod:`percept.models.siamese`, regression frame), so the servo
-   ends with the receptacle on the tool axis but the hand possibly tilted by a fraction of a
-   degree; going down the tool axis then meets the hole centred and slightly tilted, while
-   going down world z misses it by 2.4 mm per degree of tilt (13.6 cm lever). Our robot
+3. ``insert``: the predefined move, down by the bottleneck height, vision-free. The seed goes
+   "12 cm downward along the Z-axis from the world frame" (``descend="world"``): it takes
+   the hole axis to be where it was at the demonstration. ``descend="taught"`` (the default)
+   makes the same assumption about the axis but first turns the hand, about the Siamese net's
+   pivot (the receptacle as the net places it), so that the tool axis is the taught
+   bottleneck's (``Bottleneck.T_BE``, the robot's own pose at the demonstration), then goes
+   down it; ``descend="tool"`` goes down the tool axis as the servo left it. Why: the net
+   estimates the receptacle's position in the hand frame well and the hand's tilt about the
+   receptacle poorly (:mod:`percept.models.siamese`, regression frame), so the servo ends
+   with the receptacle on the tool axis and the hand tilted by up to a degree or two; world z
+   then misses the hole by 2.4 mm per degree of tilt (13.6 cm lever), the tool axis meets it
+   centred but tilted, and the turn about the pivot meets it centred and straight. Our robot
    is impedance-controlled (500 N/m), not position-stiff like the seed's arm, so the move is the
    shared scripted descent (:class:`~percept.control.base.ScriptedInsertion`: the set-point
    goes on past the believed seated pose and presses the plug onto its stop).
@@ -50,7 +54,7 @@ from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame,
 from percept.control.ea_ctfvs_polarity import box_aligned_ncc
 from percept.control.motion import step_toward
 from percept.geometry.se3 import interpolate_pose, make_pose, pose_error
-from percept.geometry.so3 import rot_z
+from percept.geometry.so3 import rot_z, so3_exp
 from percept.sim.observation import Command, Observation
 
 
@@ -65,6 +69,30 @@ def detector_class(detector, part: str) -> int:
     if part not in classes:
         raise ValueError(f"{detector.path}: trained on classes {classes}, not on part {part!r}")
     return classes.index(part)
+
+
+def turn_axis_about(T_BE: np.ndarray, axis: np.ndarray, pivot_E: np.ndarray) -> np.ndarray:
+    """T_BE turned by the smallest rotation that takes its z axis onto the unit world ``axis``,
+    about the point ``pivot_E`` (m, in E): that point stays where it is in the world."""
+    z = T_BE[:3, 2]
+    c = float(np.clip(z @ axis, -1.0, 1.0))
+    w = np.cross(z, axis)
+    s = float(np.linalg.norm(w))
+    R = np.eye(3) if s < 1e-12 else so3_exp(w / s * np.arctan2(s, c))
+    p = T_BE[:3, :3] @ pivot_E + T_BE[:3, 3]
+    out = T_BE.copy()
+    out[:3, :3] = R @ T_BE[:3, :3]
+    out[:3, 3] = p + R @ (T_BE[:3, 3] - p)
+    return out
+
+
+def select_box(detections: list, class_id: int, any_class: bool):
+    """The detection to use: the best-scoring one (detections come sorted by score) of class
+    ``class_id``, or of any class when ``any_class``; None when there is none."""
+    for d in detections:
+        if any_class or d.class_id == class_id:
+            return d
+    return None
 
 
 @dataclass
@@ -85,7 +113,14 @@ class EaCtfvsConfig(ScriptConfig):
     (compare one view with the bottleneck image as it is and turned by 180 deg,
     :func:`~percept.control.ea_ctfvs_coarse.polarity_check`; on rendered views it has not told
     a half-turned D-sub: dsub_a1 at 179 deg gave NCC 0.39 as it is, -0.09 turned); "off". descend: the axis of
-    the final move, "tool" (E's z axis, the default) or "world" (the seed's world z)."""
+    the final move: "taught" (the default: turn about the net's pivot onto the taught
+    bottleneck's tool axis, then along it), "tool" (E's z axis as the servo left it) or
+    "world" (the seed's world z).
+    any_class: take the best-scoring box whatever class the detector names (True, the default)
+    or only boxes of the task's class (False, the seed's use). The task names its part, and the
+    class is the shipped detector's weakest output (60 % right on its test split; at the
+    bottleneck it calls dsub_a3 a dsub_a2 with score 0.60), so by default the class is not
+    used to select the box."""
 
     checkpoint_params = ("bottleneck", "detector", "siamese")
 
@@ -106,7 +141,8 @@ class EaCtfvsConfig(ScriptConfig):
     w_servo: float = 0.5
     threads: int | None = 1
     polarity_check: str = "two_views"
-    descend: str = "tool"
+    descend: str = "taught"
+    any_class: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -116,8 +152,8 @@ class EaCtfvsConfig(ScriptConfig):
             raise ValueError(f"gain must be in (0, 1], got {self.gain}")
         if self.polarity_check not in ("two_views", "turned_reference", "off"):
             raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
-        if self.descend not in ("tool", "world"):
-            raise ValueError(f"descend must be 'tool' or 'world', got {self.descend!r}")
+        if self.descend not in ("taught", "tool", "world"):
+            raise ValueError(f"descend must be 'taught', 'tool' or 'world', got {self.descend!r}")
 
 
 @register_controller("ea_ctfvs")
@@ -145,11 +181,12 @@ class EaCtfvsController:
         return img
 
     def _detect(self, rgb: np.ndarray) -> np.ndarray | None:
-        """The box corners (4, 2) px of the full frame for the task's class, or None."""
-        dets = [d for d in self.detector(bin2(rgb), self.cfg.score_threshold) if d.class_id == self.class_id]
-        if not dets:
+        """The box corners (4, 2) px of the full frame (the best box, of the task's class unless
+        ``any_class``), or None."""
+        dets = select_box(self.detector(bin2(rgb), self.cfg.score_threshold), self.class_id, self.cfg.any_class)
+        if dets is None:
             return None
-        return 2.0 * dets[0].corners  # bin2 halved the pixels (continuous coordinates scale exactly)
+        return 2.0 * dets.corners  # bin2 halved the pixels (continuous coordinates scale exactly)
 
     # --- episode --------------------------------------------------------------------
     def reset(self, obs: Observation) -> None:
@@ -271,8 +308,13 @@ class EaCtfvsController:
         return None if score > first_score else self._turn_to(first_T_BK)
 
     def _start_insert(self, obs: Observation) -> Action:
-        up = obs.T_BE[:3, 2].copy() if self.cfg.descend == "tool" else np.array([0.0, 0.0, 1.0])
-        self.T_seated = obs.T_BE.copy()
+        T = obs.T_BE.copy()
+        if self.cfg.descend == "taught":
+            up = self.bn.T_BE[:3, 2] / np.linalg.norm(self.bn.T_BE[:3, 2])
+            T = turn_axis_about(T, up, np.asarray(self.siamese.model.config.pivot or (0.0, 0.0, -self.bn.height)))
+        else:
+            up = T[:3, 2].copy() if self.cfg.descend == "tool" else np.array([0.0, 0.0, 1.0])
+        self.T_seated = T
         self.T_seated[:3, 3] -= self.bn.height * up  # the predefined move: straight down by the bottleneck height
         self.up = up
         self.script.reset(obs)

@@ -37,7 +37,7 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
             settle_s: float = 1.0, detector: str | None = None):
     """Drive to the true bottleneck of ``task`` and build its :class:`Bottleneck` entry."""
     from percept.control.base import controller_class
-    from percept.control.ea_ctfvs import detector_class
+    from percept.control.ea_ctfvs import detector_class, select_box
     from percept.control.ea_ctfvs_bottleneck import Bottleneck
     from percept.control.ea_ctfvs_coarse import bin2, keypoint_frame
     from percept.control.motion import step_toward
@@ -77,17 +77,19 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
         img, cal = obs.images[cfg.camera], obs.calib[cfg.camera]
         det = BoxKeypointDetector(cfg.detector, camera_preset="d435_wrist")
         cid = detector_class(det, env.part.name)
-        dets = [d for d in det(bin2(img.rgb), cfg.score_threshold) if d.class_id == cid]
-        if not dets:
-            raise RuntimeError(f"the detector finds no {env.part.name} in the bottleneck image")
-        corners = 2.0 * dets[0].corners
+        best = select_box(det(bin2(img.rgb), cfg.score_threshold), cid, cfg.any_class)
+        if best is None:
+            raise RuntimeError(f"the detector finds no {env.part.name} in the bottleneck image"
+                               f"{'' if cfg.any_class else ' (any_class=false: its class only)'}")
+        dets = [best]
+        corners = 2.0 * best.corners
         kf = keypoint_frame(corners, img.depth, cal.K)
         T_BK = obs.T_BE @ cal.T_EC @ kf.T_CK
         T_KE = inv_pose(T_BK) @ obs.T_BE
         T_KH = inv_pose(T_BK) @ env.receptacle_pose()  # ground truth (the capture only), for icp_kpts
         info = {"camera_preset": "d435_wrist", "controller": controller, "seed": seed, "task": task,
                 "detector": cfg.detector, "detector_sha256": _sha(cfg.detector), "siamese": cfg.siamese,
-                "score": float(dets[0].score), "plane_inliers": kf.inliers,
+                "score": float(dets[0].score), "detected_class": int(dets[0].class_id), "plane_inliers": kf.inliers,
                 "bottleneck_error_mm": float(1e3 * pose_error(obs.T_BE, goal)[0])}
         return Bottleneck(env.part.name, img.rgb.copy(), corners, T_KE, obs.T_BE.copy(), float(height), info, T_KH)
     finally:

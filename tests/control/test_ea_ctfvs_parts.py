@@ -168,3 +168,32 @@ def test_box_aligned_ncc_scores_the_same_polarity_above_the_half_turn():
     # the box's own corner order (its polarity) does not enter the alignment
     assert box_aligned_ncc(live, np.roll(live_box, 2, 0), ref, box) == pytest.approx(right, abs=1e-6)
     assert box_axis(box)[1] == pytest.approx(80.0)
+
+
+def test_select_box_takes_the_best_of_the_task_class_or_of_any():
+    from percept.control.ea_ctfvs import select_box
+    from percept.models.obb_keypoint import Detection
+
+    dets = [Detection(1, 0.8, np.zeros((4, 2)), np.zeros((4, 2)), np.zeros(4, int)),
+            Detection(2, 0.5, np.ones((4, 2)), np.zeros((4, 2)), np.zeros(4, int))]
+    assert select_box(dets, 2, any_class=False) is dets[1]
+    assert select_box(dets, 2, any_class=True) is dets[0]
+    assert select_box(dets, 0, any_class=False) is None
+    assert select_box([], 0, any_class=True) is None
+
+
+def test_turn_axis_about_keeps_the_pivot_and_takes_the_tool_axis_onto_the_taught_one():
+    from percept.control.ea_ctfvs import turn_axis_about
+    from percept.geometry.so3 import euler_xyz_to_mat, rot_z
+
+    T = make_pose(euler_xyz_to_mat(0.02, -0.03, 0.0) @ rot_z(0.7), [0.40, -0.10, 0.30])
+    pivot = np.array([0.0, 0.0, -0.136])
+    up = np.array([0.0, 0.0, 1.0])
+    out = turn_axis_about(T, up, pivot)
+    np.testing.assert_allclose(out[:3, 2], up, atol=1e-12)
+    np.testing.assert_allclose(out[:3, :3] @ pivot + out[:3, 3], T[:3, :3] @ pivot + T[:3, 3], atol=1e-12)
+    # the smallest turn: the tool keeps its yaw (x axis stays in the same vertical plane, nearly)
+    assert abs(np.arctan2(out[1, 0], out[0, 0]) - 0.7) < 0.01
+    # the TCP moved by the lever arm of the ~2 deg tilt about the pivot 13.6 cm away
+    assert 3e-3 < np.linalg.norm(out[:3, 3] - T[:3, 3]) < 1e-2
+    np.testing.assert_allclose(turn_axis_about(out, up, pivot), out, atol=1e-12)
