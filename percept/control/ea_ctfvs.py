@@ -120,7 +120,12 @@ class EaCtfvsConfig(ScriptConfig):
     or only boxes of the task's class (False, the seed's use). The task names its part, and the
     class is the shipped detector's weakest output (60 % right on its test split; at the
     bottleneck it calls dsub_a3 a dsub_a2 with score 0.60), so by default the class is not
-    used to select the box."""
+    used to select the box. max_step_mm, max_step_deg: from the third servo iteration on, a
+    predicted offset larger than this is taken for a glitch (a box on a distractor or on part
+    of the receptacle gives the net a mask it never saw) and only this much of it is applied
+    (the image from the same pose would only repeat it). Measured without it: single
+    predictions of 5-10 mm late in the loop, one of which moved dsub_a2 1.5 mm off before
+    inserting."""
 
     checkpoint_params = ("bottleneck", "detector", "siamese")
 
@@ -143,6 +148,8 @@ class EaCtfvsConfig(ScriptConfig):
     polarity_check: str = "two_views"
     descend: str = "taught"
     any_class: bool = True
+    max_step_mm: float = 3.0
+    max_step_deg: float = 3.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -267,6 +274,10 @@ class EaCtfvsController:
         off = self.siamese(self.reference, rgb, corners)
         t_mm = 1e3 * float(np.linalg.norm(off.t))
         r_deg = float(np.rad2deg(2 * np.arccos(np.clip(abs(off.q[0]), 0.0, 1.0))))
+        scale = 1.0
+        if self.iteration >= 2 and (t_mm > c.max_step_mm or r_deg > c.max_step_deg):
+            scale = min(c.max_step_mm / max(t_mm, 1e-9), c.max_step_deg / max(r_deg, 1e-9))
+            self._trace.setdefault("clipped_t_mm", []).append(t_mm)
         for key, v in zip(("pred_dx_mm", "pred_dy_mm", "pred_dz_mm"), 1e3 * off.t):
             self._trace[key].append(float(v))
         self._trace["pred_t_mm"].append(t_mm)
@@ -274,7 +285,8 @@ class EaCtfvsController:
         if (t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg) or self.iteration >= c.max_iterations:
             self.converged = t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg
             return self._start_insert(obs)
-        D = off.T_delta if c.gain == 1 else interpolate_pose(np.eye(4), off.T_delta, c.gain)
+        f = c.gain * min(scale, 1.0)
+        D = off.T_delta if f == 1 else interpolate_pose(np.eye(4), off.T_delta, f)
         self.goal = obs.T_BE @ D
         self.iteration += 1
         self._reached_at = None
