@@ -143,7 +143,7 @@ class EaCtfvsConfig(ScriptConfig):
     settle_s: float = 0.25
     settle_tol: float = 2e-4
     v_servo: float = 0.1
-    w_servo: float = 0.5
+    w_servo: float = 1.0
     threads: int | None = 1
     polarity_check: str = "two_views"
     descend: str = "taught"
