@@ -49,6 +49,7 @@ from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import reached, step_toward
 from percept.geometry.se3 import inv_pose, pose_error
+from percept.perception.tracker_polarity import PolarityConfig
 from percept.sim.observation import Command, Observation
 
 
@@ -72,7 +73,14 @@ class InsertOneConfig:
     eq. 5 move after a pick, which first goes to a via pose ``transfer_clearance_m``
     (world z) above its target. self_filter: hide the pixels the robot's own hand covers
     from the tracker (:func:`~percept.perception.hand_mask.hand_mask`, from the measured
-    T_BE and finger opening)."""
+    T_BE and finger opening). grasp_through_demo: eq. 3 places the part found by the camera
+    in the robot's frame through the demonstration's hand-eye relation
+    (:meth:`~percept.control.insert_one_align.Demo.T_BC_demo`) instead of the believed
+    T_BC, so a calibration error does not move the fingers off the part. polarity_check:
+    for a polarised part (symmetry 1) picked from the table, once lifted, decide between the
+    tracked pose and its ``polarity.turn_rad`` twin by the depth where the two differ
+    (:func:`~percept.perception.tracker_polarity.check_polarity`); eq. 5 then turns the
+    wrist as needed."""
 
     checkpoint_params = ("demo",)
 
@@ -94,6 +102,9 @@ class InsertOneConfig:
     v_transfer: float = 0.1
     transfer_clearance_m: float = 0.05
     self_filter: bool = True
+    grasp_through_demo: bool = True
+    polarity_check: bool = True
+    polarity: PolarityConfig = field(default_factory=PolarityConfig)
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
@@ -179,7 +190,10 @@ class InsertOneBase:
         if res.status != "ok":
             raise TrackLost(f"the part was not found on the table (best score {res.score:.2f})")
         self._trace["init_score"] = [float(res.score)]
-        T_g = grasp_pose(self.tracker.T_BO, self.demo.T_EO_p, self.demo.T_BE_p[:3, :3], self.part.symmetry)
+        T_BO = self.tracker.T_BO
+        if self.cfg.grasp_through_demo:  # what the camera sees, in the frame the robot moves in
+            T_BO = self.demo.T_BC_demo() @ inv_pose(self.T_BC) @ T_BO
+        T_g = grasp_pose(T_BO, self.demo.T_EO_p, self.demo.T_BE_p[:3, :3], self.part.symmetry)
         self.pick = TableGrasp(self.cfg.grasp, T_g, self.part.grasp.width, self.k.dt, obs.T_BE)
         self.held = False
         self.phase = "grasp"
@@ -192,21 +206,38 @@ class InsertOneBase:
         if self.held:  # the part moves with the hand: predict by the hand's measured motion
             self.tracker.move(obs.T_BE @ inv_pose(self._T_BE_prev))
         self._T_BE_prev = obs.T_BE.copy()
-        masks = None
-        if self.cfg.self_filter:
-            from percept.perception.hand_mask import hand_mask
-
-            # The hand where the cameras see it: placed by the robot's own motion since the
-            # demo (T_CE_p T_BE_p^-1 T_BE, as the seed tracks the hand's CAD), then put in the
-            # believed frame the tracker's cameras share; through the believed T_BC alone, an
-            # 8 deg calibration error would mask the wrong pixels.
-            T_BE_seen = self.T_BC @ self.demo.predicted_T_CE(obs.T_BE)
-            masks = {c.name: hand_mask(c.K, c.T_BC, T_BE_seen, obs.gripper_width) for c in self.tracker.cameras}
-        r = self.tracker.update(obs.images, masks)
+        r = self.tracker.update(obs.images, self._hand_masks(obs))
         if r.status != "ok":
             raise TrackLost(f"tracker lost the object at t = {obs.t:.2f} s in phase {self.phase!r} "
                             f"(score {r.score:.2f}, {r.n_depth} depth / {r.n_region} region residuals)")
         return self._T_CO()
+
+    def _hand_masks(self, obs: Observation) -> dict | None:
+        """The self-filter's ``{camera: (H, W) bool}`` hand pixels (None when it is off)."""
+        if not self.cfg.self_filter:
+            return None
+        from percept.perception.hand_mask import hand_mask
+
+        # The hand where the cameras see it: placed by the robot's own motion since the
+        # demo (T_CE_p T_BE_p^-1 T_BE, as the seed tracks the hand's CAD), then put in the
+        # believed frame the tracker's cameras share; through the believed T_BC alone, an
+        # 8 deg calibration error would mask the wrong pixels.
+        T_BE_seen = self.T_BC @ self.demo.predicted_T_CE(obs.T_BE)
+        return {c.name: hand_mask(c.K, c.T_BC, T_BE_seen, obs.gripper_width) for c in self.tracker.cameras}
+
+    def _check_polarity(self, obs: Observation) -> None:
+        """Once a polarised part is lifted: keep the tracked pose or its half-turned twin,
+        whichever the depth where they differ supports (trace ``polarity_turned`` 0 / 1 and
+        ``polarity_error_mm``: the two hypotheses' summed depth errors there, mm)."""
+        from percept.perception.tracker_model import concat_meshes
+        from percept.perception.tracker_polarity import check_polarity
+
+        V, F = concat_meshes(self.part.obj.visuals)
+        res = check_polarity(self.tracker, V, F, obs.images, self._hand_masks(obs), self.cfg.polarity)
+        self._trace["polarity_turned"] = [float(res.turned)]
+        self._trace["polarity_error_mm"] = [1e3 * res.error_kept_m, 1e3 * res.error_turned_m]
+        if res.turned:
+            self.tracker.set_pose(res.T_BO, res.frames)
 
     def _T_CO(self) -> np.ndarray:
         """The tracked object pose in the demo camera's frame, as the symmetric equivalent
@@ -258,6 +289,8 @@ class InsertOneBase:
             if not done:
                 return Action(cmd, self.pick.phase, False)
             self.setpoint = self.pick.setpoint.copy()
+            if self.cfg.polarity_check and self.part.symmetry == 1:
+                self._check_polarity(obs)
             self.phase = "align"
             self._begin_iteration(obs)
             return Action(Command(self.setpoint, 0.0), "align", False)

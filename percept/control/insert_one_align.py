@@ -109,6 +109,15 @@ class Demo:
         the base have not moved), never from the believed calibration."""
         return self.T_CE_p @ inv_pose(self.T_BE_p) @ T_BE
 
+    def T_BC_demo(self) -> np.ndarray:
+        """The demo camera's pose in the robot's base frame as the demonstration fixed it,
+        T_BE_p T_CE_p^-1: the robot measured T_BE_p and the camera saw the hand at T_CE_p at
+        the same instant, so (camera and base unmoved since) it places what the camera sees
+        in the frame the robot is commanded in, whatever the believed T_BC. Eq. 3 needs this
+        to centre the fingers on a part found on the table: through a T_BC wrong by
+        1 mm / 0.1 deg (Table I's cell) the grasp of a gear missed its centre by 3.3 mm."""
+        return self.T_BE_p @ inv_pose(self.T_CE_p)
+
     def predicted_T_CO(self, T_BE: np.ndarray) -> np.ndarray:
         """Where the object should appear in the camera with the end-effector at ``T_BE``
         (measured, world) if it sits in the hand as demonstrated: T_CE_p (T_BE_p^-1 T_BE)

@@ -237,3 +237,36 @@ def test_the_push_axis_comes_from_the_demonstration_not_the_camera():
     demo2 = Demo("p", "front", inv_pose(T_BC2) @ T_BO, inv_pose(T_BC2) @ T_BE_p, 0.01, T_BE_p)
     np.testing.assert_allclose(demo2.insertion_axis(), T_BO[:3, 2], atol=1e-12)
     assert abs(demo.insertion_axis() @ np.array([0.0, 0.0, 1.0])) < 1 - 1e-4  # not just world z
+
+
+def _table1_episode(task: str, effects: dict, seed: int):
+    """One insert_one episode with the env seed of an Insert-One Table I episode."""
+    from percept.eval.catalog import Catalog
+    from percept.eval.runner import EpisodeJob, run_episode
+
+    cat = Catalog(controllers={"insert_one": {"params": {"demo": DEMO}}})
+    pert = cat.perturb("table1", {"effects": effects})
+    return run_episode(EpisodeJob(cat.task(task), cat.controller("insert_one"), pert, 0, seed, "fp"))
+
+
+@pytest.mark.slow
+def test_a_plug_adapter_picked_up_half_turned_is_turned_back_and_inserted():
+    """Table I, plug adapter at 0 deg, the seed (episode 1 of the cell) whose table
+    initialisation scores the half-turned pose best (the blades are under the body): the
+    polarity check after the lift turns the track back and eq. 5 turns the wrist (~25 s)."""
+    effects = {"calibration_noise": {"sigma_mm": 1.0, "sigma_deg": 0.1}, "table_start": {"yaw_deg": 0}}
+    rec = _table1_episode("nema_1_15", effects, 414530695)
+    assert rec["trace"]["polarity_turned"] == [1.0]
+    assert rec["trace"]["grasp_shift_deg"][0] > 170.0  # held half a turn from the demo's way
+    assert rec["success"], rec["failure"]
+
+
+@pytest.mark.slow
+def test_a_gear_seen_through_a_wrong_calibration_is_grasped_centred():
+    """Table I, gear knocked once lifted, the seed (episode 0 of the cell) whose believed T_BC
+    puts the gear 3.3 mm off: through the believed T_BC the fingers closed off centre and
+    flicked it 8 cm; through the demo's hand-eye relation the pick is centred (~25 s)."""
+    effects = {"calibration_noise": {"sigma_mm": 1.0, "sigma_deg": 0.1}, "table_start": {"yaw_jitter_deg": 180},
+               "knock": {}}
+    rec = _table1_episode("spur_gear_shaft", effects, 1096856063)
+    assert rec["success"], rec["failure"]

@@ -86,3 +86,41 @@ def test_only_a_symmetric_part_has_its_yaw_folded_onto_the_demo():
     # the position is never touched
     for sym in (0, 1, 4):
         np.testing.assert_allclose(nearest_equivalent(T, T_ref, sym)[:3, 3], T[:3, 3])
+
+
+def _table_reset(task: str, effects: dict, seed: int, params: dict):
+    """An Insert-One env of ``task`` under ``effects`` and the controller after its reset
+    (the part found on the table, the pick planned)."""
+    from pathlib import Path
+
+    from percept.control import TaskKnowledge, make_controller
+    from percept.eval.catalog import Catalog
+    from percept.eval.perturb import apply_effects
+    from percept.eval.runner import _make_env, deep_merge
+
+    demo = str(Path(__file__).resolve().parents[2] / "demos" / "insert_one.json")
+    cat = Catalog()
+    task_spec, ctrl_spec = cat.task(task), cat.controller("insert_one")
+    env_dict, _ = apply_effects(cat.perturb("t", {"effects": effects}).effects,
+                                deep_merge(task_spec.env, ctrl_spec.env), np.random.default_rng([seed, 1]))
+    env = _make_env(env_dict)
+    obs = env.reset(seed)
+    ctrl = make_controller("insert_one", TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance),
+                           {"demo": demo, **params})
+    ctrl.reset(obs)
+    return env, ctrl
+
+
+def test_the_fingers_close_on_the_part_whatever_the_believed_calibration():
+    """Eq. 3 through the demonstration's hand-eye relation: with T_BC believed 3 mm / 0.3 deg
+    off (sigma), the gear (round: any lateral miss flicks it) is still grasped within 1 mm
+    of its centre; through the believed T_BC the same pick misses by the calibration error."""
+    effects = {"calibration_noise": {"sigma_mm": 3.0, "sigma_deg": 0.3}, "table_start": {"jitter_mm": 0.0}}
+    miss = {}
+    for through_demo in (True, False):
+        env, ctrl = _table_reset("spur_gear_shaft", effects, 4, {"grasp_through_demo": through_demo})
+        held_at = ctrl.pick.T_grasp @ ctrl.demo.T_EO_p  # where the closed hand will hold the part
+        miss[through_demo] = float(np.linalg.norm(held_at[:2, 3] - env.object_pose()[:2, 3]))
+        env.close()
+    assert miss[True] < 1e-3, miss
+    assert miss[False] > 2e-3, miss  # this seed's calibration error is real
