@@ -12,7 +12,9 @@ Three controllers share this class and one config:
 Start: with the fingers open (the measured gripper width wider than the part's grasp), the
 part is on the table (the seed's setting): it is found by
 :func:`~percept.perception.tracker_init.initialise_on_table`, grasped by eq. 3 and lifted
-(:mod:`percept.control.insert_one_grasp`); the eq. 5 move then carries it over the receptacle
+(:mod:`percept.control.insert_one_grasp`); a polarised part is then checked for having been
+taken half a turn round (:mod:`percept.perception.tracker_polarity`, on the lifted part,
+whose underside the cameras now see); the eq. 5 move then carries it over the receptacle
 through a via pose ``transfer_clearance_m`` above the target, and eq. 5 itself re-estimates
 the in-hand pose from the tracked object and the measured hand (eq. 2), as the slip of the
 grasp requires. With the part already in the hand, the alignment starts at once.
@@ -35,7 +37,9 @@ message (``controller raised: TrackLost: ...``).
 Trace: ``e_c`` (eq. 4, rad + m) and ``e_c_trans_mm`` per alignment iteration (believed);
 ``drop_mm`` (the TCP drop seen in the search) once, if the search started; from a table
 start also ``init_score`` (the table initialisation's tracker score) and ``grasp_shift_mm`` /
-``grasp_shift_deg`` (the eq. 2 in-hand pose after the lift against the demonstrated T_EO_p).
+``grasp_shift_deg`` (the eq. 2 in-hand pose after the lift against the demonstrated T_EO_p),
+and for a polarised part ``polarity_turned`` (1: the track was turned half a turn) and
+``polarity_error_mm`` (the kept and the turned hypothesis's summed depth errors).
 """
 from __future__ import annotations
 

@@ -5,7 +5,9 @@ Frames as in :mod:`percept.control.insert_one_align`: B world (robot base), C th
 camera, E end-effector (TCP), O object. Metres, radians.
 
 * :func:`grasp_pose` is eq. 3, ``T_BE = T_BC T_CO T_EO_p^-1``, with ``T_BC T_CO`` the
-  tracker's pose in its (believed) world frame. A part with a rotational symmetry (the
+  object in the robot's frame: the controller passes the tracked T_CO placed by the
+  demonstration's hand-eye relation (:meth:`~percept.control.insert_one_align.Demo.T_BC_demo`),
+  not by the believed T_BC (``InsertOneConfig.grasp_through_demo``). A part with a rotational symmetry (the
   ``symmetry`` order of its mating; 0 = round) looks the same under those turns, so of the
   equivalent object poses the one whose grasp turns the wrist least from the demonstrated
   end-effector orientation is taken (a gear found at any yaw needs no 180 deg wrist turn).
