@@ -37,8 +37,11 @@ class GraspConfig:
     open_margin_m: fingers open this much wider than the part's grasp width (m), at most
     ``max_open_m``. v_free / v_descend: set-point speeds towards the pre-grasp pose and
     down onto the part (m/s); w_free: rotational speed limit (rad/s). close_s: time the
-    fingers get to close (s). lift_m: lift after closing (m). n_yaw: yaw hypotheses of the
-    table initialisation (evenly spaced over 360 deg)."""
+    fingers get to close (s). v_close: the commanded opening falls from the open width at
+    this speed (m/s) down to 0 (full squeeze) while closing; 0: command 0 at once (the
+    force-limited finger servo then slams the pads shut in one control period, which threw
+    a gear 5-10 mm up and lost it). lift_m: lift after closing (m). n_yaw: yaw hypotheses
+    of the table initialisation (evenly spaced over 360 deg)."""
 
     approach_m: float = 0.06
     open_margin_m: float = 0.03
@@ -47,12 +50,15 @@ class GraspConfig:
     v_descend: float = 0.03
     w_free: float = 1.0
     close_s: float = 0.6
+    v_close: float = 0.1
     lift_m: float = 0.06
     n_yaw: int = 12
 
     def __post_init__(self) -> None:
         if min(self.approach_m, self.v_free, self.v_descend, self.w_free, self.close_s, self.lift_m) <= 0:
             raise ValueError("GraspConfig: approach_m, speeds, close_s and lift_m must be > 0")
+        if self.v_close < 0:
+            raise ValueError(f"GraspConfig: v_close must be >= 0, got {self.v_close}")
 
 
 def nearest_equivalent(T: np.ndarray, T_ref: np.ndarray, symmetry: int = 1) -> np.ndarray:
@@ -126,9 +132,11 @@ class TableGrasp:
                 self._closed_at = obs.t
             return Command(self.setpoint, self.open), False
         if self.phase == "close":
-            if obs.t - self._closed_at >= c.close_s:
+            dt = obs.t - self._closed_at
+            if dt >= c.close_s:
                 self.phase = "lift"
-            return Command(self.setpoint, 0.0), False
+            width = max(0.0, self.open - c.v_close * dt) if c.v_close > 0 and dt < c.close_s else 0.0
+            return Command(self.setpoint, width), False
         self.setpoint = step_toward(self.setpoint, self.T_lift, self.dt, c.v_descend, c.w_free)
         return Command(self.setpoint, 0.0), reached(self.setpoint, self.T_lift, 1e-9, 1e-9)
 

@@ -263,10 +263,12 @@ def test_a_plug_adapter_picked_up_half_turned_is_turned_back_and_inserted():
 
 @pytest.mark.slow
 def test_a_gear_seen_through_a_wrong_calibration_is_grasped_centred():
-    """Table I, gear knocked once lifted, the seed (episode 0 of the cell) whose believed T_BC
-    puts the gear 3.3 mm off: through the believed T_BC the fingers closed off centre and
-    flicked it 8 cm; through the demo's hand-eye relation the pick is centred (~25 s)."""
-    effects = {"calibration_noise": {"sigma_mm": 1.0, "sigma_deg": 0.1}, "table_start": {"yaw_jitter_deg": 180},
-               "knock": {}}
+    """Table I's gear cell, the seed (episode 0) whose believed T_BC puts the gear 3.3 mm off:
+    through the believed T_BC, with the fingers shut at once, they closed off centre and
+    flicked it 8 cm (the centring itself is checked fast in test_insert_one_grasp.py; with the
+    gradual close this seed's off-centre pick no longer flicks it). End to end without the
+    cell's knock (which this seed's track does not survive, README), so the pick decides (~25 s)."""
+    effects = {"calibration_noise": {"sigma_mm": 1.0, "sigma_deg": 0.1}, "table_start": {"yaw_jitter_deg": 180}}
     rec = _table1_episode("spur_gear_shaft", effects, 1096856063)
     assert rec["success"], rec["failure"]
+    assert rec["trace"]["grasp_shift_mm"][0] < 5.0  # held as demonstrated, give or take the centring

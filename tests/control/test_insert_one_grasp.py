@@ -47,16 +47,23 @@ def test_pick_goes_over_the_part_open_closes_on_it_then_lifts():
     pick = TableGrasp(cfg, T_g, width=0.023, dt=0.05, T_BE0=make_pose(t=[0, 0, 0.3]))
     phases, t, done, T = [], 0.0, False, make_pose(t=[0, 0, 0.3])
     lowest_open = np.inf
+    widths = []
     while not done and t < 60:
+        before = pick.phase
         cmd, done = pick.step(_obs(t, T, 0.05))
         T = cmd.T_BE  # a perfect robot
         phases.append(pick.phase)
-        if cmd.gripper > 0:
+        if before in ("approach_grasp", "descend_grasp"):
             assert cmd.gripper == pytest.approx(0.023 + cfg.open_margin_m)
             lowest_open = min(lowest_open, T[2, 3])
-        else:  # closed only at the grasp pose and above it
+        else:  # closing only at the grasp pose and above it
             assert np.linalg.norm(T[:2, 3] - T_g[:2, 3]) < 1e-9 and T[2, 3] >= T_g[2, 3] - 1e-9
+            widths.append(cmd.gripper)
         t += 0.05
+    # the fingers close gradually (v_close), not in one period, and squeeze fully before the lift
+    assert widths[0] == pytest.approx(0.023 + cfg.open_margin_m - cfg.v_close * 0.05)
+    assert np.all(np.diff(widths) <= 1e-12) and np.max(-np.diff(widths)) <= cfg.v_close * 0.05 + 1e-12
+    assert widths[-1] == 0.0 and widths[phases.index("lift") - phases.index("close")] == 0.0
     assert done and pick.held
     assert [p for i, p in enumerate(phases) if i == 0 or p != phases[i - 1]] == \
         ["approach_grasp", "descend_grasp", "close", "lift"]
@@ -70,6 +77,14 @@ def test_pick_goes_over_the_part_open_closes_on_it_then_lifts():
 def test_grasp_config_rejects_non_positive_values():
     with pytest.raises(ValueError, match="GraspConfig"):
         GraspConfig(close_s=0.0)
+    with pytest.raises(ValueError, match="v_close"):
+        GraspConfig(v_close=-0.1)
+
+
+def test_without_v_close_the_fingers_are_commanded_shut_at_once():
+    pick = TableGrasp(GraspConfig(v_close=0.0), make_pose(t=[0, 0, 0.02]), 0.023, 0.05, make_pose(t=[0, 0, 0.02]))
+    pick.phase, pick._closed_at = "close", 1.0
+    assert pick.step(_obs(1.0, make_pose(t=[0, 0, 0.02]), 0.05))[0].gripper == 0.0
 
 
 def test_only_a_symmetric_part_has_its_yaw_folded_onto_the_demo():
