@@ -188,10 +188,10 @@ def time_api(path: Path, root: Path, calls: int, threads: int, budget_s: float =
     s, s_ref = reader[0], reader[1]
     rgb = s["rgb"]
     if obj["kind"] == "siamese":
-        corners = s["corners_uv"] if pred.masked else None
-        ref = pred.reference(s_ref["rgb"], s_ref["corners_uv"] if pred.masked else None)
+        corners = s["corners_uv"]  # M_ei masks with them; a crop model (M_ei or M_whole) places its window by them
+        ref = pred.reference(s_ref["rgb"], s_ref["corners_uv"])
         call = lambda: pred(ref, rgb, corners)  # noqa: E731
-        inputs = (ref, pred.reference(rgb, corners))
+        inputs = (ref.input, pred.reference(rgb, corners).input)  # the prepared tensors (Reference.input)
     else:
         call = lambda: pred(rgb)  # noqa: E731
         inputs = (pred.prepare(rgb),)
