@@ -51,9 +51,9 @@ import numpy as np
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
-from percept.control.ea_ctfvs_polarity import box_aligned_ncc
+from percept.control.ea_ctfvs_polarity import box_aligned_ncc, image_rotation
 from percept.control.motion import step_toward
-from percept.geometry.se3 import interpolate_pose, make_pose, pose_error
+from percept.geometry.se3 import interpolate_pose, inv_pose, make_pose, pose_error
 from percept.geometry.so3 import rot_z, so3_exp
 from percept.sim.observation import Command, Observation
 
@@ -125,7 +125,15 @@ class EaCtfvsConfig(ScriptConfig):
     of the receptacle gives the net a mask it never saw) and only this much of it is applied
     (the image from the same pose would only repeat it). Measured without it: single
     predictions of 5-10 mm late in the loop, one of which moved dsub_a2 1.5 mm off before
-    inserting."""
+    inserting. yaw_refine: after the servo, at most this many yaw-only corrections (0: off;
+    our addition): the live image's rotation about the bottleneck box's centre that best
+    matches the bottleneck image (:func:`~percept.control.ea_ctfvs_polarity.image_rotation`)
+    is turned out about the Siamese pivot's z axis, until it is under 0.1 deg. The net's yaw
+    is no better than predicting zero near the bottleneck; a probe with true poses found the
+    image rotation 50-70 % of the true yaw, with the right sign. Off by default: with 3 steps
+    (dsub_a3 / dsub_a1 at 15 cm, 6 episodes each) dsub_a3 went from 2/6 to 3/6 and its
+    successes ended within 0.5 deg, but on dsub_a1 the search jumped between -2.7 and +3 deg
+    (still 6/6, ending 0.9-2.2 deg off in yaw)."""
 
     checkpoint_params = ("bottleneck", "detector", "siamese")
 
@@ -150,6 +158,7 @@ class EaCtfvsConfig(ScriptConfig):
     any_class: bool = True
     max_step_mm: float = 3.0
     max_step_deg: float = 3.0
+    yaw_refine: int = 0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -230,9 +239,11 @@ class EaCtfvsController:
     def act(self, obs: Observation) -> Action:
         if self.phase == "detect":
             return self._coarse(obs)
-        if self.phase in ("coarse", "fine"):
+        if self.phase in ("coarse", "fine", "yaw"):
             if not self._move(obs):
                 return self._hold(self.phase)
+            if self.phase == "yaw":
+                return self._yaw(obs)
             self.phase = "fine"
             return self._fine(obs)
         return self._insert(obs)
@@ -284,7 +295,8 @@ class EaCtfvsController:
         self._trace["pred_r_deg"].append(r_deg)
         if (t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg) or self.iteration >= c.max_iterations:
             self.converged = t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg
-            return self._start_insert(obs)
+            self.phase, self.yaw_steps = "yaw", 0
+            return self._yaw(obs)
         f = c.gain * min(scale, 1.0)
         D = off.T_delta if f == 1 else interpolate_pose(np.eye(4), off.T_delta, f)
         self.goal = obs.T_BE @ D
@@ -318,6 +330,20 @@ class EaCtfvsController:
         self._trace["polarity_ncc_turned"].append(score)
         first_score, first_T_BK = self._pol_first
         return None if score > first_score else self._turn_to(first_T_BK)
+
+    def _yaw(self, obs: Observation) -> Action:
+        """One yaw-only correction from the image (``yaw_refine``), or the insertion."""
+        if self.yaw_steps >= self.cfg.yaw_refine:
+            return self._start_insert(obs)
+        angle, _ = image_rotation(self._frame(obs).rgb, self.bn.rgb, self.bn.corners)
+        self._trace.setdefault("yaw_image_deg", []).append(angle)
+        if abs(angle) < 0.1:
+            return self._start_insert(obs)
+        self.yaw_steps += 1
+        Tp = make_pose(t=np.asarray(self.siamese.model.config.pivot or (0.0, 0.0, -self.bn.height)))
+        self.goal = obs.T_BE @ Tp @ make_pose(rot_z(np.deg2rad(-angle))) @ inv_pose(Tp)
+        self._reached_at = None
+        return self._hold("yaw")
 
     def _start_insert(self, obs: Observation) -> Action:
         T = obs.T_BE.copy()

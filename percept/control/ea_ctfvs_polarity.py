@@ -74,4 +74,31 @@ def box_aligned_ncc(live_rgb: np.ndarray, live_corners: np.ndarray, ref_rgb: np.
     return float((x @ y) / max(np.sqrt((x @ x) * (y @ y)), 1e-9))
 
 
-__all__ = ["box_aligned_ncc", "box_axis"]
+
+
+
+def image_rotation(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndarray,
+                   span_deg: float = 3.0, step_deg: float = 0.05) -> tuple[float, float]:
+    """(angle deg, NCC): the rotation of the live image about the reference box's centre, in
+    [-span, span], that best matches the reference inside its box (grey NCC). Used by the
+    yaw refinement after the servo (``EaCtfvsConfig.yaw_refine``). Image angles follow
+    OpenCV (positive = counter-clockwise on the screen)."""
+    import cv2
+
+    from percept.control.ea_ctfvs_coarse import quad_pixels
+
+    rc = np.asarray(ref_corners, np.float64).reshape(4, 2)
+    H, W = np.asarray(ref_rgb).shape[:2]
+    v, u = quad_pixels(rc, H, W)
+    r = _grey(ref_rgb)[v, u]
+    r = r - r.mean()
+    live, centre = _grey(live_rgb), (float(rc[:, 0].mean()), float(rc[:, 1].mean()))
+    best = (0.0, -np.inf)
+    for a in np.arange(-span_deg, span_deg + 1e-9, step_deg):
+        w = cv2.warpAffine(live, cv2.getRotationMatrix2D(centre, float(a), 1.0), (W, H), flags=cv2.INTER_LINEAR)[v, u]
+        w = w - w.mean()
+        n = float((w @ r) / max(np.sqrt((w @ w) * (r @ r)), 1e-9))
+        if n > best[1]:
+            best = (float(a), n)
+    return best
+__all__ = ["box_aligned_ncc", "box_axis", "image_rotation"]

@@ -96,3 +96,33 @@ def test_two_view_polarity_keeps_the_better_view(tmp_path, monkeypatch, second_b
         assert act is not None and c.phase == "coarse"
         np.testing.assert_allclose(c.T_BK, first)
         np.testing.assert_allclose(c.goal, first @ c.bn.T_KE)
+
+
+def test_yaw_refinement_turns_about_the_pivot_and_stops_under_a_tenth_of_a_degree(monkeypatch):
+    """yaw_refine turns the hand about the Siamese pivot's z axis by minus the measured image
+    rotation, and inserts once it is under 0.1 deg (image rotations scripted here)."""
+    from types import SimpleNamespace
+
+    import percept.control.ea_ctfvs as E
+    from percept.geometry.se3 import make_pose
+    from percept.geometry.so3 import rot_z
+
+    angles = iter([1.0, 0.05])
+    monkeypatch.setattr(E, "image_rotation", lambda *a: (next(angles), 0.9))
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg = E.EaCtfvsConfig(yaw_refine=3)
+    c.bn = Bottleneck("dsub_a1", np.zeros((4, 4, 3), np.uint8), np.zeros((4, 2)), np.eye(4), np.eye(4), 0.12, {})
+    c.siamese = SimpleNamespace(model=SimpleNamespace(config=SimpleNamespace(pivot=(0.0, 0.0, -0.136))))
+    c._trace, c.setpoint, c.yaw_steps, c.phase = {}, np.eye(4), 0, "yaw"
+    started = []
+    c._start_insert = lambda obs: started.append(obs) or "insert"
+    c._frame = lambda obs: SimpleNamespace(rgb=None)
+    T = make_pose(rot_z(0.3), [0.4, 0.1, 0.3])
+    obs = SimpleNamespace(T_BE=T, t=0.0)
+    c._yaw(obs)
+    pivot_w = T[:3, :3] @ np.array([0.0, 0.0, -0.136]) + T[:3, 3]
+    goal_pivot = c.goal[:3, :3] @ np.array([0.0, 0.0, -0.136]) + c.goal[:3, 3]
+    np.testing.assert_allclose(goal_pivot, pivot_w, atol=1e-12)  # the receptacle point stays
+    np.testing.assert_allclose(c.goal[:3, :3], T[:3, :3] @ rot_z(np.deg2rad(-1.0)), atol=1e-12)
+    assert not started and c.yaw_steps == 1
+    assert c._yaw(obs) == "insert" and c._trace["yaw_image_deg"] == [1.0, 0.05]

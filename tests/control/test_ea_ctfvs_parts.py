@@ -197,3 +197,19 @@ def test_turn_axis_about_keeps_the_pivot_and_takes_the_tool_axis_onto_the_taught
     # the TCP moved by the lever arm of the ~2 deg tilt about the pivot 13.6 cm away
     assert 3e-3 < np.linalg.norm(out[:3, 3] - T[:3, 3]) < 1e-2
     np.testing.assert_allclose(turn_axis_about(out, up, pivot), out, atol=1e-12)
+
+
+def test_image_rotation_finds_the_turn_of_a_textured_box():
+    import cv2
+
+    from percept.control.ea_ctfvs_polarity import image_rotation
+
+    rng = np.random.default_rng(6)
+    ref = np.full((200, 240, 3), 90, np.uint8)
+    patch = cv2.GaussianBlur(rng.integers(0, 255, (80, 40), dtype=np.uint8), (5, 5), 1.5)[..., None].repeat(3, 2)
+    ref[60:140, 100:140] = patch
+    box = np.array([[100.0, 60.0], [140.0, 60.0], [140.0, 140.0], [100.0, 140.0]])
+    for a in (-1.5, 0.0, 2.0):
+        live = cv2.warpAffine(ref, cv2.getRotationMatrix2D((120.0, 100.0), a, 1.0), (240, 200), borderValue=(90, 90, 90))
+        found, ncc = image_rotation(live, ref, box)
+        assert found == pytest.approx(-a, abs=0.11) and ncc > 0.95  # the turn that undoes it
