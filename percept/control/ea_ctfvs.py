@@ -186,6 +186,10 @@ class EaCtfvsController:
         self.siamese = PoseOffsetEstimator(cfg.siamese, self.bn.camera_preset, threads=cfg.threads)
         self.class_id = detector_class(self.detector, self.part.name)
         self.reference = self.siamese.reference(self.bn.rgb, self.bn.corners)
+        # the receptacle as the net places it, in E (m); a net regressed about E's origin
+        # (pivot None) leaves it at the bottleneck height below the tool
+        pivot = self.siamese.model.config.pivot
+        self.pivot_E = np.asarray(pivot if pivot is not None else (0.0, 0.0, -self.bn.height), float)
         self._trace: dict[str, list[float]] = {}
 
     # --- perception -----------------------------------------------------------------
@@ -297,7 +301,7 @@ class EaCtfvsController:
             self.converged = t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg
             self.phase, self.yaw_steps = "yaw", 0
             return self._yaw(obs)
-        f = c.gain * min(scale, 1.0)
+        f = c.gain * scale
         D = off.T_delta if f == 1 else interpolate_pose(np.eye(4), off.T_delta, f)
         self.goal = obs.T_BE @ D
         self.iteration += 1
@@ -340,7 +344,7 @@ class EaCtfvsController:
         if abs(angle) < 0.1:
             return self._start_insert(obs)
         self.yaw_steps += 1
-        Tp = make_pose(t=np.asarray(self.siamese.model.config.pivot or (0.0, 0.0, -self.bn.height)))
+        Tp = make_pose(t=self.pivot_E)
         self.goal = obs.T_BE @ Tp @ make_pose(rot_z(np.deg2rad(-angle))) @ inv_pose(Tp)
         self._reached_at = None
         return self._hold("yaw")
@@ -349,7 +353,7 @@ class EaCtfvsController:
         T = obs.T_BE.copy()
         if self.cfg.descend == "taught":
             up = self.bn.T_BE[:3, 2] / np.linalg.norm(self.bn.T_BE[:3, 2])
-            T = turn_axis_about(T, up, np.asarray(self.siamese.model.config.pivot or (0.0, 0.0, -self.bn.height)))
+            T = turn_axis_about(T, up, self.pivot_E)
         else:
             up = T[:3, 2].copy() if self.cfg.descend == "tool" else np.array([0.0, 0.0, 1.0])
         self.T_seated = T

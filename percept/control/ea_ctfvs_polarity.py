@@ -34,6 +34,12 @@ def _grey(rgb: np.ndarray) -> np.ndarray:
     return np.asarray(rgb)[..., :3].astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
 
 
+def _ncc(x: np.ndarray, y: np.ndarray) -> float:
+    """Normalised cross-correlation of two equal-length grey-level vectors."""
+    x, y = x - x.mean(), y - y.mean()
+    return float((x @ y) / max(np.sqrt((x @ x) * (y @ y)), 1e-9))
+
+
 def box_axis(corners: np.ndarray) -> tuple[float, float]:
     """(angle rad, length px) of a box's long axis: the direction of its longest edge, as the
     mean of that edge and the one opposite."""
@@ -68,10 +74,7 @@ def box_aligned_ncc(live_rgb: np.ndarray, live_corners: np.ndarray, ref_rgb: np.
     v, u = quad_pixels(rc, H, W)
     if len(v) < 20:
         return float("nan")
-    x = warped[v, u] - warped[v, u].mean()
-    y = _grey(ref_rgb)[v, u]
-    y = y - y.mean()
-    return float((x @ y) / max(np.sqrt((x @ x) * (y @ y)), 1e-9))
+    return _ncc(warped[v, u], _grey(ref_rgb)[v, u])
 
 
 
@@ -91,13 +94,11 @@ def image_rotation(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.nd
     H, W = np.asarray(ref_rgb).shape[:2]
     v, u = quad_pixels(rc, H, W)
     r = _grey(ref_rgb)[v, u]
-    r = r - r.mean()
     live, centre = _grey(live_rgb), (float(rc[:, 0].mean()), float(rc[:, 1].mean()))
     best = (0.0, -np.inf)
     for a in np.arange(-span_deg, span_deg + 1e-9, step_deg):
-        w = cv2.warpAffine(live, cv2.getRotationMatrix2D(centre, float(a), 1.0), (W, H), flags=cv2.INTER_LINEAR)[v, u]
-        w = w - w.mean()
-        n = float((w @ r) / max(np.sqrt((w @ w) * (r @ r)), 1e-9))
+        w = cv2.warpAffine(live, cv2.getRotationMatrix2D(centre, float(a), 1.0), (W, H), flags=cv2.INTER_LINEAR)
+        n = _ncc(w[v, u], r)
         if n > best[1]:
             best = (float(a), n)
     return best

@@ -81,7 +81,6 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
         if best is None:
             raise RuntimeError(f"the detector finds no {env.part.name} in the bottleneck image"
                                f"{'' if cfg.any_class else ' (any_class=false: its class only)'}")
-        dets = [best]
         corners = 2.0 * best.corners
         kf = keypoint_frame(corners, img.depth, cal.K)
         T_BK = obs.T_BE @ cal.T_EC @ kf.T_CK
@@ -89,7 +88,7 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
         T_KH = inv_pose(T_BK) @ env.receptacle_pose()  # ground truth (the capture only), for icp_kpts
         info = {"camera_preset": "d435_wrist", "controller": controller, "seed": seed, "task": task,
                 "detector": cfg.detector, "detector_sha256": _sha(cfg.detector), "siamese": cfg.siamese,
-                "score": float(dets[0].score), "detected_class": int(dets[0].class_id), "plane_inliers": kf.inliers,
+                "score": float(best.score), "detected_class": int(best.class_id), "plane_inliers": kf.inliers,
                 "bottleneck_error_mm": float(1e3 * pose_error(obs.T_BE, goal)[0])}
         return Bottleneck(env.part.name, img.rgb.copy(), corners, T_KE, obs.T_BE.copy(), float(height), info, T_KH)
     finally:

@@ -112,7 +112,7 @@ def test_yaw_refinement_turns_about_the_pivot_and_stops_under_a_tenth_of_a_degre
     c = object.__new__(E.EaCtfvsController)
     c.cfg = E.EaCtfvsConfig(yaw_refine=3)
     c.bn = Bottleneck("dsub_a1", np.zeros((4, 4, 3), np.uint8), np.zeros((4, 2)), np.eye(4), np.eye(4), 0.12, {})
-    c.siamese = SimpleNamespace(model=SimpleNamespace(config=SimpleNamespace(pivot=(0.0, 0.0, -0.136))))
+    c.pivot_E = np.array([0.0, 0.0, -0.136])  # what __init__ takes from the Siamese checkpoint
     c._trace, c.setpoint, c.yaw_steps, c.phase = {}, np.eye(4), 0, "yaw"
     started = []
     c._start_insert = lambda obs: started.append(obs) or "insert"
