@@ -1,4 +1,4 @@
-# python train.py experiment=<unet_ring|obb_keypoint|siamese_ei|siamese_whole> data.root=<dataset> [key=value ...]
+# python train.py experiment=<unet_ring|obb_keypoint|obb_refine|siamese_ei|siamese_whole> data.root=<dataset> [key=value ...]
 # Keys and their defaults: percept/models/training/config.py (TrainConfig); null here = that default.
 # GPU: trainer=gpu; several GPUs / nodes: trainer=ddp trainer.devices=4 trainer.num_nodes=2 (Lightning's DDP).
 # Resume: rerun the same command (resume=auto continues from <out>/checkpoints/last.ckpt).

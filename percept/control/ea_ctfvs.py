@@ -99,7 +99,9 @@ def select_box(detections: list, class_id: int, any_class: bool):
 class EaCtfvsConfig(ScriptConfig):
     """bottleneck: the bottleneck file (``.npz``, one entry per part; hashed into the cell
     fingerprint, as are both checkpoints). detector, siamese: checkpoint files. camera: the
-    hand camera's name in the Observation. coarse: run the coarse stage (False:
+    hand camera's name in the Observation. refiner: an ``obb_refine`` checkpoint, the
+    detector's second stage on the full 640 x 480 frame (class, polarity, corners again;
+    :class:`~percept.perception.learned.BoxRefiner`; "" = none). coarse: run the coarse stage (False:
     ``end_to_end``). score_threshold: detector score to accept a box. detect_attempts: frames
     tried before giving up. t_threshold (m), r_threshold_deg: Algorithm 2's stop test on the
     predicted offset. max_iterations: servo moves at most. gain: fraction of each predicted
@@ -135,10 +137,11 @@ class EaCtfvsConfig(ScriptConfig):
     successes ended within 0.5 deg, but on dsub_a1 the search jumped between -2.7 and +3 deg
     (still 6/6, ending 0.9-2.2 deg off in yaw)."""
 
-    checkpoint_params = ("bottleneck", "detector", "siamese")
+    checkpoint_params = ("bottleneck", "detector", "refiner", "siamese")
 
     bottleneck: str = "demos/ea_ctfvs.npz"
     detector: str = "checkpoints/obb_keypoint.pt"
+    refiner: str = ""
     siamese: str = "checkpoints/siamese_ei.pt"
     camera: str = "hand"
     coarse: bool = True
@@ -178,11 +181,12 @@ class EaCtfvsController:
     Config = EaCtfvsConfig
 
     def __init__(self, knowledge: TaskKnowledge, cfg: EaCtfvsConfig):
-        from percept.perception.learned import BoxKeypointDetector, PoseOffsetEstimator
+        from percept.perception.learned import BoxKeypointDetector, BoxRefiner, PoseOffsetEstimator
 
         self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
         self.bn: Bottleneck = load_bottleneck(cfg.bottleneck, self.part.name)
         self.detector = BoxKeypointDetector(cfg.detector, self.bn.camera_preset, threads=cfg.threads)
+        self.refiner = BoxRefiner(cfg.refiner, self.bn.camera_preset, threads=cfg.threads) if cfg.refiner else None
         self.siamese = PoseOffsetEstimator(cfg.siamese, self.bn.camera_preset, threads=cfg.threads)
         self.class_id = detector_class(self.detector, self.part.name)
         self.reference = self.siamese.reference(self.bn.rgb, self.bn.corners)
@@ -203,10 +207,12 @@ class EaCtfvsController:
     def _detect(self, rgb: np.ndarray) -> np.ndarray | None:
         """The box corners (4, 2) px of the full frame (the best box, of the task's class unless
         ``any_class``), or None."""
-        dets = select_box(self.detector(bin2(rgb), self.cfg.score_threshold), self.class_id, self.cfg.any_class)
-        if dets is None:
-            return None
-        return 2.0 * dets.corners  # bin2 halved the pixels (continuous coordinates scale exactly)
+        small = bin2(rgb)
+        dets = self.detector(small, self.cfg.score_threshold)
+        if self.refiner is not None and dets:
+            dets = self.refiner(rgb, dets, small.shape[:2])
+        best = select_box(dets, self.class_id, self.cfg.any_class)
+        return None if best is None else 2.0 * best.corners  # bin2 halved the pixels (continuous coordinates scale exactly)
 
     # --- episode --------------------------------------------------------------------
     def reset(self, obs: Observation) -> None:

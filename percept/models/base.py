@@ -65,7 +65,7 @@ def model_config(model: nn.Module) -> dict:
 def _load_all() -> None:
     # The model files register themselves on import; importing them here means
     # ``make_model`` works even when only percept.models.base was imported.
-    from percept.models import obb_keypoint, siamese, unet  # noqa: F401
+    from percept.models import obb_keypoint, obb_refine, siamese, unet  # noqa: F401
 
 
 # -- optional pretrained torchvision backbone -------------------------------------------------

@@ -7,12 +7,15 @@
 Keys: ckpt, data (required); split (all | train | val | test; default all -- a split other
 than all needs the checkpoint's own training dataset, recognised by its checksum, and cuts
 it exactly as training did); batch_size (16); max_pairs (pose_pairs: seeded random pairs
-with A != B, 0 = all; default 2000); json (also write the metrics there). Unknown keys are
-errors naming them.
+with A != B, 0 = all; default 2000); json (also write the metrics there); refine (a detector
+only: an obb_refine checkpoint applied to every detection first). Unknown keys are errors
+naming them.
 
 The metrics (:mod:`percept.models.training.metrics`): unet -- iou, dice; obb_keypoint --
 detection_rate (right class), obb_iou, angle_err_deg_median / _p95, kp_err_px_median / _p95
-(dataset pixels); siamese -- median |error| per axis (mm) and roll / pitch / yaw (deg) in the
+(dataset pixels), and the detection rates over the views showing at least half the receptacle
+(``*_visible50``); obb_refine -- polarity_right, class_right, box / corner / keypoint errors on
+the true boxes jittered as in validation (seeded); siamese -- median |error| per axis (mm) and roll / pitch / yaw (deg) in the
 bottleneck frame E*, over the whole range (``all_*``) and near the bottleneck (``near_*``:
 true offset within +-1 mm / +-1 deg), with (``*_distr_*``) and without (``*_clean_*``)
 distractors, each beside the predict-zero baseline (``*_zero_*``); printed as the seed's
@@ -31,12 +34,13 @@ from torch.utils.data import DataLoader, Subset
 from percept.models.checkpoint import CheckpointError, load_model
 from percept.models.training import metrics as M
 from percept.models.training.config import DATA_KIND, OptimConfig
+from percept.models.training.crops import BoxCrops
 from percept.models.training.data import (DATASETS, PairSplit, Prepared, dataset_info, eval_pairs,
                                           split_indices)
 from percept.models.training.modules import MODULES
 from percept.strict import ConfigError
 
-KEYS = {"ckpt": str, "data": str, "split": str, "batch_size": int, "max_pairs": int, "json": str}
+KEYS = {"ckpt": str, "data": str, "split": str, "batch_size": int, "max_pairs": int, "json": str, "refine": str}
 
 
 def _dataset(model, info: dict, root: str, split: str, max_pairs: int):
@@ -59,12 +63,16 @@ def _dataset(model, info: dict, root: str, split: str, max_pairs: int):
         base = eval_pairs(PairSplit(root, images, apply_mask=masked), max_pairs, [0, 7])
     else:
         base = Subset(DATASETS[kind](root), images.tolist())
+    if model.kind == "obb_refine":  # the true boxes, jittered as in validation (seeded per sample)
+        return BoxCrops(base, model.config, None, seeded=True), size
     return Prepared(base, size, None, masked, crop=bool(meta.extra.get("crop"))), size
 
 
 def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "all", batch_size: int = 16,
-                        max_pairs: int = 2000) -> dict[str, float]:
+                        max_pairs: int = 2000, refine: str | Path | None = None) -> dict[str, float]:
     """Metrics of the checkpoint ``path`` on the dataset ``data_root`` (see the module docstring).
+    refine: for a detector, an obb_refine checkpoint whose second stage re-judges every
+    detection first (the metrics are then those of the two stages together).
     Raises CheckpointError (bad file) or ValueError (a dataset of another kind, preset or size)."""
     if split not in ("all", "train", "val", "test"):
         raise ValueError(f"split must be all, train, val or test, got {split!r}")
@@ -85,6 +93,8 @@ def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "a
     if model.kind == "obb_keypoint":
         (h0, w0), (h, w) = info["image_size"], size
         module = cls(model, OptimConfig(), 1, scale=(w0 / w, h0 / h))
+        if refine is not None:
+            module.refine = load_model(refine, expect_kind="obb_refine", camera_preset=meta.camera_preset)
     elif model.kind == "siamese":
         from percept.data.readers import DatasetReader
 
@@ -93,6 +103,8 @@ def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "a
         module = cls(model, OptimConfig(), 1, T_star, groups)
     else:
         module = cls(model, OptimConfig(), 1)
+    if refine is not None and model.kind != "obb_keypoint":
+        raise ValueError(f"refine= is for detector (obb_keypoint) checkpoints; {path} is a {model.kind!r} model")
     records, losses = [], []
     with torch.inference_mode():
         for batch in DataLoader(ds, batch_size=batch_size):
@@ -109,7 +121,8 @@ def format_metrics(kind: str, m: dict, title: str = "") -> str:
     if kind == "siamese":
         return M.pose_table(m, title)
     lines = [title] if title else []
-    lines += [f"  {k:<24}{v:.4f}" for k, v in m.items()]
+    width = max([24] + [len(k) + 2 for k in m])
+    lines += [f"  {k:<{width}}{v:.4f}" for k, v in m.items()]
     return "\n".join(lines)
 
 
@@ -136,7 +149,8 @@ def parse_args(argv: list[str]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     try:
         args = parse_args(sys.argv[1:] if argv is None else argv)
-        m = evaluate_checkpoint(args["ckpt"], args["data"], args["split"], args["batch_size"], args["max_pairs"])
+        m = evaluate_checkpoint(args["ckpt"], args["data"], args["split"], args["batch_size"], args["max_pairs"],
+                                args.get("refine"))
         kind = load_model(args["ckpt"]).kind
     except (ConfigError, CheckpointError, ValueError) as exc:
         print(f"evaluate: error: {exc}", file=sys.stderr)

@@ -1,14 +1,16 @@
 """The inference API of the learned perception models: the one way controllers use them.
 
-Three predictors, each built from a percept checkpoint file (:mod:`percept.models.checkpoint`)
+Four predictors, each built from a percept checkpoint file (:mod:`percept.models.checkpoint`)
 and the camera preset the caller will feed it::
 
     seg = RingSegmenter("checkpoints/unet_ring.pt", camera_preset="d435_wrist")
     det = BoxKeypointDetector("checkpoints/obb_keypoint.pt", camera_preset="d435_wrist")
+    refine = BoxRefiner("checkpoints/obb_refine.pt", camera_preset="d435_wrist")
     pose = PoseOffsetEstimator("checkpoints/siamese_ei.pt", camera_preset="d435_wrist")
     rgb = observation_rgb(obs, "hand")                 # (H, W, 3) uint8 of an Observation
     ring = seg(rgb)                                    # Segmentation: mask (H, W) bool, probability
     boxes = det(rgb)                                   # [Detection], pixels of rgb itself
+    boxes = refine(rgb_full, boxes, rgb.shape[:2])     # class, polarity, points again from the full frame
     ref = pose.reference(rgb_bottleneck, corners_bottleneck)   # once, at the taught pose
     off = pose(ref, rgb, boxes[0].corners)             # PoseOffset: T_delta (4, 4) in E
 
@@ -156,6 +158,36 @@ class BoxKeypointDetector(_Predictor):
                           d.visibility) for d in dets]
 
 
+class BoxRefiner(_Predictor):
+    """Second stage of the detector (an ``obb_refine`` checkpoint,
+    :mod:`percept.models.obb_refine`): re-judges each detection's class and polarity and
+    refines its corners and keypoints on a box-aligned crop of the frame the refiner was
+    trained on (the hand camera's full 640 x 480, where a D-sub's trapezoid differs from its
+    half-turned self by 2-3 px, against 1 px in the detector's 320 x 240)."""
+
+    kind = "obb_refine"
+
+    def __call__(self, rgb: np.ndarray, detections: list[Detection], detection_size: tuple[int, int] | None = None,
+                 camera_preset: str | None = None) -> list[Detection]:
+        """rgb: (H, W, 3) at the refiner's image size; detections: points in pixels of an
+        image of the same optics and size ``detection_size`` (h, w) (None: rgb's own, e.g.
+        (240, 320) for the detector's 2 x 2 bin of a 640 x 480 frame). Returns the refined
+        detections in those same pixels (scores kept)."""
+        from percept.models.obb_refine import apply_refinement
+
+        x = image_to_tensor(rgb)
+        check_input(x, self.meta, camera_preset)
+        H, W = x.shape[-2:]
+        h, w = detection_size or (H, W)
+        s = np.array([W / w, H / h], np.float64)
+        if abs(s[0] - s[1]) > 1e-9:
+            raise ValueError(f"detection_size {h}x{w} is not a scaled {H}x{W} frame (different aspect)")
+        scaled = [Detection(d.class_id, d.score, d.corners * s, d.keypoints * s, d.visibility) for d in detections]
+        use_threads(self.threads)
+        out = apply_refinement(self.model, x, scaled)
+        return [Detection(d.class_id, d.score, d.corners / s, d.keypoints / s, d.visibility) for d in out]
+
+
 @dataclass
 class Reference:
     """The bottleneck (reference) image A prepared once: ``input`` (1, 3, h, w), the network
@@ -221,5 +253,5 @@ class PoseOffsetEstimator(_Predictor):
         return PoseOffset(T_delta=T.numpy(), t=T[:3, 3].numpy(), q=mat_to_quat(T[:3, :3]).numpy())
 
 
-__all__ = ["BoxKeypointDetector", "PoseOffset", "PoseOffsetEstimator", "Reference", "RingSegmenter", "Segmentation",
+__all__ = ["BoxKeypointDetector", "BoxRefiner", "PoseOffset", "PoseOffsetEstimator", "Reference", "RingSegmenter", "Segmentation",
            "observation_rgb", "use_threads"]

@@ -20,8 +20,8 @@ TINY = {
 
 
 def test_registry_names_and_errors():
-    assert model_names() == ["obb_keypoint", "siamese", "unet"]
-    with pytest.raises(KeyError, match="valid model names: obb_keypoint, siamese, unet"):
+    assert model_names() == ["obb_keypoint", "obb_refine", "siamese", "unet"]
+    with pytest.raises(KeyError, match="valid model names: obb_keypoint, obb_refine, siamese, unet"):
         make_model("resnet")
     with pytest.raises(ConfigError, match="base_chanels"):
         make_model("unet", base_chanels=4)

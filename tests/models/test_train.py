@@ -17,11 +17,12 @@ from percept.models.training.run import train
 from percept.strict import ConfigError
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
-EXPERIMENTS = {"unet_ring": "ring_seg", "obb_keypoint": "obb_keypoints", "siamese_ei": "pose_pairs",
-               "siamese_whole": "pose_pairs"}
+EXPERIMENTS = {"unet_ring": "ring_seg", "obb_keypoint": "obb_keypoints", "obb_refine": "obb_keypoints",
+               "siamese_ei": "pose_pairs", "siamese_whole": "pose_pairs"}
 #: small networks so one epoch is a fraction of a second on one core
 #: (the experiments' crop / input size are for the full-size datasets, not the 64 x 64 tiny ones)
 SMALL = {"unet_ring": ["model.base_channels=2"], "obb_keypoint": ["model.width=4", "data.image_size=null", "data.train_crop=[32,48]"],
+         "obb_refine": ["model.width=2", "model.hidden=8", "model.crop_size=[16,32]", "model.short_side_px=8"],
          "siamese_ei": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]", "data.crop=null"],
          "siamese_whole": ["model.channels=[4,4,4,4,4]", "model.fc_hidden=[8,8,8,8]", "data.crop=null"]}
 
@@ -62,7 +63,8 @@ def test_one_short_epoch_of_each_experiment_loads(experiment, roots, tmp_path):
     assert meta.camera_preset and tuple(meta.input_size) == (64, 64)
     assert len(meta.dataset_checksum) == 64 and meta.training_command == f"pytest {experiment}"
     assert meta.test_metrics and set(meta.test_metrics) == set(res.test_metrics)
-    assert meta.extra["masked"] == (None if experiment in ("unet_ring", "obb_keypoint") else experiment == "siamese_ei")
+    assert meta.extra["masked"] == (None if experiment in ("unet_ring", "obb_keypoint", "obb_refine")
+                                    else experiment == "siamese_ei")
     assert (res.out / "checkpoints" / "last.ckpt").is_file() and (res.out / "metrics.json").is_file()
     (csv,) = list((res.out / "logs").glob("version_*/metrics.csv"))
     header = csv.read_text().splitlines()[0].split(",")

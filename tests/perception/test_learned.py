@@ -14,12 +14,13 @@ from percept.models import CheckpointError, make_model, save_checkpoint
 from percept.models.preprocess import image_to_tensor, obb_mask
 from percept.models.siamese import quat_to_mat
 from percept.models.training.data import PairSplit, Prepared, dataset_info
-from percept.perception.learned import (BoxKeypointDetector, PoseOffsetEstimator, RingSegmenter,
+from percept.perception.learned import (BoxKeypointDetector, BoxRefiner, PoseOffsetEstimator, RingSegmenter,
                                         observation_rgb, use_threads)
 from percept.sim.observation import CameraImage, Observation
 
 torch.set_num_threads(1)
 SMALL = {"unet": {"base_channels": 2}, "obb_keypoint": {"width": 4},
+         "obb_refine": {"width": 2, "hidden": 8, "crop_size": [16, 32], "short_side_px": 8},
          "siamese": {"channels": [4, 4, 4, 4, 4], "fc_hidden": [8, 8, 8, 8]}}
 
 
@@ -123,6 +124,29 @@ def test_detections_are_in_the_images_own_pixels(roots, tmp_path):
     np.testing.assert_allclose(d.corners, corners_net * scale, atol=1e-5)
     np.testing.assert_allclose(d.keypoints, kps_net * scale, atol=1e-5)
     np.testing.assert_array_equal(d.visibility, [2, 1, 0, 2])
+
+
+def test_refiner_works_in_the_detections_own_pixels(roots, tmp_path):
+    """Detections of the 2 x 2 binned frame are refined on the full frame and come back in
+    the binned frame's pixels: the same numbers as the module on the full frame's points."""
+    from percept.models.obb_keypoint import Detection
+    from percept.models.obb_refine import apply_refinement
+
+    ck = checkpoint(tmp_path / "ref.pt", "obb_refine", roots["obb_keypoints"])
+    ref = BoxRefiner(ck, camera_preset=dataset_info(roots["obb_keypoints"])["camera_preset"])
+    torch.nn.init.normal_(ref.model.out.weight, std=0.05)  # points that move and a polarity that is not 0.5
+    rgb = rgb_of(roots["obb_keypoints"], "obb_keypoints")
+    c = np.array([[8.0, 10.0], [24.0, 11.0], [23.5, 18.0], [7.5, 17.0]])
+    d = Detection(1, 0.8, c, c + 0.5, np.array([2, 2, 1, 2]))
+    (r,) = ref(rgb, [d], detection_size=(rgb.shape[0] // 2, rgb.shape[1] // 2))
+    (full,) = apply_refinement(ref.model, image_to_tensor(rgb), [Detection(1, 0.8, 2 * c, 2 * (c + 0.5), d.visibility)])
+    assert np.allclose(r.corners, full.corners / 2) and np.allclose(r.keypoints, full.keypoints / 2)
+    assert r.class_id == full.class_id and r.score == 0.8 and np.array_equal(r.visibility, full.visibility)
+    assert not np.allclose(r.corners, c)  # it did refine
+    with pytest.raises(ValueError, match="aspect"):
+        ref(rgb, [d], detection_size=(32, 16))
+    with pytest.raises(ValueError, match="px"):
+        ref(rgb[:32], [d])
 
 
 @pytest.mark.parametrize("masked", [True, False])

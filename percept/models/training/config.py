@@ -23,7 +23,7 @@ from percept.models.base import MODELS, _load_all
 from percept.strict import ConfigError, check_types, from_dict, to_plain
 
 #: model name -> the dataset kind it trains on
-DATA_KIND = {"unet": "ring_seg", "obb_keypoint": "obb_keypoints", "siamese": "pose_pairs"}
+DATA_KIND = {"unet": "ring_seg", "obb_keypoint": "obb_keypoints", "obb_refine": "obb_keypoints", "siamese": "pose_pairs"}
 
 
 @dataclass

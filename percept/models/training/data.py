@@ -29,6 +29,7 @@ from percept.data.datasets import ObbKeypointDataset, PosePairDataset, RingSegDa
 from percept.data.format import load_meta
 from percept.models.preprocess import crop_pair, resize_sample, round_size  # noqa: F401  (round_size: re-exported)
 from percept.models.training.config import AugmentConfig, DataConfig
+from percept.models.training.crops import BoxCrops
 
 DATASETS = {"ring_seg": RingSegDataset, "obb_keypoints": ObbKeypointDataset, "pose_pairs": PosePairDataset}
 SPLITS = ("train", "val", "test")
@@ -172,9 +173,11 @@ class PerceptDataModule(pl.LightningDataModule):
     size: the network input (H, W). For pose_pairs, training draws ``pairs_per_epoch``
     random pairs each epoch; val / test use ``eval_pairs`` fixed random pairs."""
 
-    def __init__(self, cfg: DataConfig, kind: str, size: tuple[int, int]):
+    def __init__(self, cfg: DataConfig, kind: str, size: tuple[int, int], refine=None):
         super().__init__()
         self.cfg, self.kind, self.size = cfg, kind, tuple(size)
+        #: an ObbRefineConfig: items are box-aligned crops (percept.models.training.crops) instead
+        self.refine = refine
         self.info = dataset_info(cfg.root)
         if self.info["kind"] != kind:
             raise ValueError(f"{cfg.root}: a {self.info['kind']!r} dataset, this model trains on {kind!r}")
@@ -194,6 +197,9 @@ class PerceptDataModule(pl.LightningDataModule):
                     base = eval_pairs(base, cfg.eval_pairs, [cfg.split_seed, SPLITS.index(name)])
             else:
                 base = Subset(DATASETS[self.kind](cfg.root), self.split[name].tolist())
+            if self.refine is not None:
+                self.sets[name] = BoxCrops(base, self.refine, aug, seeded=name != "train")
+                continue
             self.sets[name] = Prepared(base, self.size, aug, cfg.masked, crop=cfg.crop is not None,
                                        train_crop=cfg.train_crop if name == "train" else None)
 

@@ -26,6 +26,7 @@ import torch
 
 from percept.geometry.so3 import mat_to_euler_xyz
 from percept.models.obb_keypoint import box_angle
+from percept.models.training.crops import visible_fraction
 from percept.models.siamese import targets_from_labels, tq_to_pose
 
 AXES = ("x", "y", "z")
@@ -80,13 +81,21 @@ def polygon_iou(a: np.ndarray, b: np.ndarray) -> float:
     return float(pa.intersection(pb).area / union) if union > 0 else 0.0
 
 
-def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = (1.0, 1.0)) -> dict:
+def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = (1.0, 1.0), refine=None) -> dict:
     """Detector outputs and the collated batch -> per-image records. scale: (sx, sy) from the
-    network input back to dataset pixels (dataset size / input size)."""
+    network input back to dataset pixels (dataset size / input size). refine: an obb_refine
+    model whose second stage re-judges each detection on a crop of the network input."""
     dets = model.decode(outputs)
+    if refine is not None:
+        from percept.models.obb_refine import apply_refinement
+
+        dets = [apply_refinement(refine, batch["image"][b].cpu(), d) for b, d in enumerate(dets)]
     s = np.array(scale, np.float64)
     found, right, iou, ang, ang180 = [], [], [], [], []
     kp_err = []
+    # how much of the receptacle is in view (the held plug hides it in 14 % of obb_keypoints views)
+    visible = [visible_fraction(batch["mask"][b].cpu(), batch["corners"][b].cpu()) if "mask" in batch else 1.0
+               for b in range(len(dets))]
     for b, det in enumerate(dets):
         corners = batch["corners"][b].cpu().numpy().astype(np.float64) * s
         kps = batch["keypoints"][b].cpu().numpy().astype(np.float64) * s
@@ -102,14 +111,14 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
             continue
         pc, pk = match.corners * s, match.keypoints * s
         iou.append(polygon_iou(pc, corners))
-        d = np.rad2deg(box_angle(pc) - box_angle(corners))
-        ang.append(abs((d + 180.0) % 360.0 - 180.0))
-        ang180.append(abs((d + 90.0) % 180.0 - 90.0))  # the box as a box (polarity aside)
+        a_full, a_box = _angle_diff_deg(pc, corners)  # a_box: the box as a box (polarity aside)
+        ang.append(a_full)
+        ang180.append(a_box)
         for j in np.flatnonzero(vis >= 1):
             kp_err.append(float(np.linalg.norm(pk[j] - kps[j])))
     return {"found": np.array(found), "right_class": np.array(right), "obb_iou": np.array(iou),
             "angle_err_deg": np.array(ang), "box_angle_err_deg": np.array(ang180),
-            "kp_err_px": np.array(kp_err, np.float64)}
+            "kp_err_px": np.array(kp_err, np.float64), "visible": np.array(visible, np.float64)}
 
 
 def summarise_det(r: dict) -> dict:
@@ -126,7 +135,57 @@ def summarise_det(r: dict) -> dict:
             "angle_err_deg_p95": q(ang, 95), "box_angle_err_deg_median": q(box, 50),
             "polarity_right": float(np.mean(ang < 90.0)) if len(ang) else float("nan"),
             "kp_err_px_median": q(kp, 50), "kp_err_px_p95": q(kp, 95),
-            "n_images": float(len(r["found"]))}
+            "n_images": float(len(r["found"])), **_visible_rates(r)}
+
+
+def _visible_rates(r: dict, at: float = 0.5) -> dict:
+    """Detection rates over the views that show at least ``at`` of the receptacle's box."""
+    if "visible" not in r:
+        return {}
+    v = r["visible"] >= at
+    if not v.any():
+        return {"visible50_fraction": 0.0}
+    return {"visible50_fraction": float(v.mean()), "detection_rate_visible50": float(np.mean(r["right_class"][v])),
+            "found_rate_visible50": float(np.mean(r["found"][v]))}
+
+
+# -- second-stage box head -----------------------------------------------------------------------
+
+def _angle_diff_deg(pred: np.ndarray, true: np.ndarray) -> tuple[float, float]:
+    """Box-angle error of two corner sets: (full, polarity aside), degrees."""
+    d = np.rad2deg(box_angle(pred) - box_angle(true))
+    return abs((d + 180.0) % 360.0 - 180.0), abs((d + 90.0) % 180.0 - 90.0)
+
+
+def refine_records(decoded: dict, batch: dict, min_visible: float = 0.0) -> dict:
+    """Second-stage box head: decode_refinement's output and the BoxCrops batch -> per-crop
+    records: polarity / class right, box angle errors (deg), corner and keypoint errors (image
+    px, true order), over the crops whose receptacle shows at least ``min_visible`` of its box."""
+    true_c = batch["corners_img"].cpu().numpy().astype(np.float64)
+    true_k = batch["keypoints_img"].cpu().numpy().astype(np.float64)
+    vis = batch["keypoints_vis_img"].cpu().numpy()
+    pc, pk = decoded["corners"].numpy().astype(np.float64), decoded["keypoints"].numpy().astype(np.float64)
+    ang = np.array([_angle_diff_deg(pc[i], true_c[i]) for i in range(len(pc))]).reshape(-1, 2)
+    turned = batch["polarity"].cpu().numpy() > 0.5
+    keep = batch["visible"].cpu().numpy() >= min_visible if "visible" in batch else np.ones(len(pc), bool)
+    kp_err = [float(np.linalg.norm(pk[i, j] - true_k[i, j])) for i in np.flatnonzero(keep) for j in np.flatnonzero(vis[i] >= 1)]
+    pc, true_c, ang = pc[keep], true_c[keep], ang[keep]
+    return {"polarity_right": (decoded["turned"].numpy() == turned)[keep],
+            "class_right": (decoded["class_id"].numpy() == batch["class_id"].cpu().numpy())[keep],
+            "angle_err_deg": ang[:, 0], "box_angle_err_deg": ang[:, 1],
+            "corner_err_px": np.linalg.norm(pc - true_c, axis=-1).mean(-1),
+            "kp_err_px": np.array(kp_err, np.float64)}
+
+
+def summarise_refine(r: dict) -> dict:
+    def q(a, p):
+        a = a[np.isfinite(a)]
+        return float(np.percentile(a, p)) if len(a) else float("nan")
+
+    return {"polarity_right": float(np.mean(r["polarity_right"])), "class_right": float(np.mean(r["class_right"])),
+            "angle_err_deg_median": q(r["angle_err_deg"], 50), "box_angle_err_deg_median": q(r["box_angle_err_deg"], 50),
+            "corner_err_px_median": q(r["corner_err_px"], 50), "kp_err_px_median": q(r["kp_err_px"], 50),
+            "kp_err_px_p95": q(r["kp_err_px"], 95), "n_crops": float(len(r["class_right"]))}
 
 
 # -- pose (Siamese) -----------------------------------------------------------------------------

@@ -118,6 +118,8 @@ class DetModule(_Base):
     def __init__(self, net, optim, max_epochs, scale: tuple[float, float] = (1.0, 1.0)):
         super().__init__(net, optim, max_epochs)
         self.scale = scale
+        #: an obb_refine model applied to the detections before the metrics (evaluation only)
+        self.refine = None
 
     def step(self, batch, with_records):
         out = self.net(batch["image"])
@@ -126,10 +128,28 @@ class DetModule(_Base):
                                           tuple(batch["image"].shape[-2:]))
         targets = {k: v.to(batch["image"].device) for k, v in targets.items()}
         loss, _ = self.net.loss(out, targets)
-        return loss, (M.det_records(self.net, out, batch, self.scale) if with_records else None)
+        return loss, (M.det_records(self.net, out, batch, self.scale, self.refine) if with_records else None)
 
     def summarise(self, records):
         return M.summarise_det(records)
+
+
+class RefineModule(_Base):
+    """Second-stage box head on box-aligned crops of obb_keypoints (percept.models.obb_refine):
+    polarity BCE + class CE + L1 corners + Wing keypoints; best by val/loss."""
+
+    def step(self, batch, with_records):
+        from percept.models.obb_refine import decode_refinement
+
+        out = self.net(batch["image"])
+        loss, _ = self.net.loss(out, batch)
+        if not with_records:
+            return loss, None
+        dec = decode_refinement({k: v.cpu() for k, v in out.items()}, batch["A"].cpu().float(), self.net.config)
+        return loss, M.refine_records(dec, batch, self.net.config.min_visible)
+
+    def summarise(self, records):
+        return M.summarise_refine(records)
 
 
 class PoseModule(_Base):
@@ -157,4 +177,4 @@ class PoseModule(_Base):
         return M.summarise_pose(records)
 
 
-MODULES = {"unet": SegModule, "obb_keypoint": DetModule, "siamese": PoseModule}
+MODULES = {"unet": SegModule, "obb_keypoint": DetModule, "obb_refine": RefineModule, "siamese": PoseModule}

@@ -58,6 +58,8 @@ def input_size(cfg: TrainConfig, image_size: tuple[int, int]) -> tuple[int, int]
         if cfg.model_name != "siamese":
             raise ValueError(f"data.crop is for the siamese model (pose_pairs), not {cfg.model_name!r}")
         return tuple(cfg.data.crop)
+    if cfg.model_name == "obb_refine":  # box-aligned crops of the full-resolution image
+        return tuple(cfg.model.crop_size)
     if cfg.data.train_crop is not None and cfg.model_name != "obb_keypoint":
         raise ValueError(f"data.train_crop is for the obb_keypoint detector, not {cfg.model_name!r}")
     if cfg.data.image_size is not None:
@@ -148,7 +150,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         torch.set_num_threads(cfg.trainer.threads)
     pl.seed_everything(cfg.seed, workers=True, verbose=False)
     info = dataset_info(cfg.data.root)
-    dm = PerceptDataModule(cfg.data, cfg.data_kind, input_size(cfg, info["image_size"]))
+    dm = PerceptDataModule(cfg.data, cfg.data_kind, input_size(cfg, info["image_size"]),
+                           refine=cfg.model if cfg.model_name == "obb_refine" else None)
     module = build_module(cfg, dm)
     resumed = resume_point(cfg, out)
     (out / "config.yaml").write_text(yaml.safe_dump(train_config_to_dict(cfg), sort_keys=False))
@@ -165,7 +168,8 @@ def train(cfg: TrainConfig) -> TrainResult:
         dataset_checksum=info["checksum"], training_command=cfg.command, test_metrics=metrics,
         extra={"experiment": cfg.experiment, "dataset_kind": info["kind"], "dataset_root": str(Path(cfg.data.root).resolve()),
                "network_input_size": list(dm.size),
-               "resize": "none: crop at full resolution" if cfg.data.crop else "bilinear (antialiased); masks nearest",
+               "resize": ("box-aligned crop (bilinear), percept.models.obb_refine" if cfg.model_name == "obb_refine"
+                          else "none: crop at full resolution" if cfg.data.crop else "bilinear (antialiased); masks nearest"),
                "crop": list(cfg.data.crop) if cfg.data.crop else None,
                "classes": [c.get("part", "") for c in info["meta"].get("classes", [])],
                "masked": cfg.data.masked if cfg.model_name == "siamese" else None,
