@@ -53,12 +53,15 @@ class IcpController(EaCtfvsController):
     def __init__(self, knowledge: TaskKnowledge, cfg: IcpConfig):
         self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
         self.bn = load_bottleneck(cfg.bottleneck, self.part.name)
+        self.refiner = None
         if cfg.init == "keypoints":
-            from percept.perception.learned import BoxKeypointDetector
+            from percept.perception.learned import BoxKeypointDetector, BoxRefiner
 
             if self.bn.T_KH is None:
                 raise ValueError(f"{cfg.bottleneck}: entry {self.part.name!r} has no T_KH (capture it again)")
             self.detector = BoxKeypointDetector(cfg.detector, self.bn.camera_preset, threads=cfg.threads)
+            if cfg.refiner:
+                self.refiner = BoxRefiner(cfg.refiner, self.bn.camera_preset, threads=cfg.threads)
             self.class_id = detector_class(self.detector, self.part.name)
         meshes = [v.mesh for v in self.part.receptacle.visuals]
         self.template = template_points(meshes, cfg.template_n)

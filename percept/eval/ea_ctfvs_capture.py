@@ -16,7 +16,9 @@ measured pose. The entry is written to the bottleneck file
 Keys: task, out, controller (whose env overrides and detector are used; default ea_ctfvs),
 height (m, default 0.12, the seed's 12 cm; the D435's 12 cm minimum range is respected: the
 receptacle is then ~0.22 m from the camera), seed (the env reset seed, default 0), settle_s
-(default 1.0), detector (a checkpoint in place of the controller's).
+(default 1.0), detector / refiner (checkpoints in place of the controller's; the capture's box
+goes through the same two stages as the controller's, so that the stored keypoint frame and
+its polarity are the ones the controller will see).
 """
 from __future__ import annotations
 
@@ -26,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-_KEYS = ("task", "out", "controller", "height", "seed", "settle_s", "detector")
+_KEYS = ("task", "out", "controller", "height", "seed", "settle_s", "detector", "refiner")
 
 
 def _sha(path: str) -> str:
@@ -34,7 +36,7 @@ def _sha(path: str) -> str:
 
 
 def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed: int = 0,
-            settle_s: float = 1.0, detector: str | None = None):
+            settle_s: float = 1.0, detector: str | None = None, refiner: str | None = None):
     """Drive to the true bottleneck of ``task`` and build its :class:`Bottleneck` entry."""
     from percept.control.base import controller_class
     from percept.control.ea_ctfvs import detector_class, select_box
@@ -45,7 +47,7 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
     from percept.eval.insert_one_demo import demo_env_dict
     from percept.eval.runner import _make_env
     from percept.geometry.se3 import inv_pose, pose_error
-    from percept.perception.learned import BoxKeypointDetector
+    from percept.perception.learned import BoxKeypointDetector, BoxRefiner
     from percept.sim.observation import Command
     from percept.sim.parts.poses import bottleneck_pose
     from percept.strict import from_dict
@@ -53,6 +55,8 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
     params = Catalog().raw("controller", controller).get("params") or {}
     if detector:
         params = {**params, "detector": detector}
+    if refiner is not None:
+        params = {**params, "refiner": refiner}
     cfg = from_dict(controller_class(controller).Config, params, f"controller.{controller}")
     env = _make_env(demo_env_dict(task, controller))
     try:
@@ -77,7 +81,11 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
         img, cal = obs.images[cfg.camera], obs.calib[cfg.camera]
         det = BoxKeypointDetector(cfg.detector, camera_preset="d435_wrist")
         cid = detector_class(det, env.part.name)
-        best = select_box(det(bin2(img.rgb), cfg.score_threshold), cid, cfg.any_class)
+        small = bin2(img.rgb)
+        dets = det(small, cfg.score_threshold)
+        if cfg.refiner and dets:
+            dets = BoxRefiner(cfg.refiner, camera_preset="d435_wrist")(img.rgb, dets, small.shape[:2])
+        best = select_box(dets, cid, cfg.any_class)
         if best is None:
             raise RuntimeError(f"the detector finds no {env.part.name} in the bottleneck image"
                                f"{'' if cfg.any_class else ' (any_class=false: its class only)'}")
@@ -88,6 +96,7 @@ def capture(task: str, controller: str = "ea_ctfvs", height: float = 0.12, seed:
         T_KH = inv_pose(T_BK) @ env.receptacle_pose()  # ground truth (the capture only), for icp_kpts
         info = {"camera_preset": "d435_wrist", "controller": controller, "seed": seed, "task": task,
                 "detector": cfg.detector, "detector_sha256": _sha(cfg.detector), "siamese": cfg.siamese,
+                "refiner": cfg.refiner, "refiner_sha256": _sha(cfg.refiner) if cfg.refiner else "",
                 "score": float(best.score), "detected_class": int(best.class_id), "plane_inliers": kf.inliers,
                 "bottleneck_error_mm": float(1e3 * pose_error(obs.T_BE, goal)[0])}
         return Bottleneck(env.part.name, img.rgb.copy(), corners, T_KE, obs.T_BE.copy(), float(height), info, T_KH)
@@ -104,7 +113,8 @@ def main(argv: list[str] | None = None):
         raise SystemExit("usage: python -m percept.eval.ea_ctfvs_capture task=NAME out=FILE.npz "
                          f"[controller=ea_ctfvs height=0.12 seed=0 settle_s=1.0]; unknown keys: {unknown}")
     bn = capture(args["task"], args.get("controller", "ea_ctfvs"), float(args.get("height", 0.12)),
-                 int(args.get("seed", 0)), float(args.get("settle_s", 1.0)), args.get("detector"))
+                 int(args.get("seed", 0)), float(args.get("settle_s", 1.0)), args.get("detector"),
+                args.get("refiner"))
     save_bottleneck(args["out"], bn)
     print(f"{bn.part}: box score {bn.info['score']:.3f}, {bn.info['plane_inliers']} plane points, "
           f"T_KE translation {np.round(1e3 * bn.T_KE[:3, 3], 2).tolist()} mm -> {args['out']}")

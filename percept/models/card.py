@@ -27,7 +27,8 @@ from percept.strict import to_plain
 from percept.util.io import write_text_atomic
 
 #: the validation metric each kind's best checkpoint is chosen by (training/modules.py)
-MONITOR = {"unet": ("val/iou", "max"), "obb_keypoint": ("val/loss", "min"), "siamese": ("val/loss", "min")}
+MONITOR = {"unet": ("val/iou", "max"), "obb_keypoint": ("val/loss", "min"), "obb_refine": ("val/loss", "min"),
+           "siamese": ("val/loss", "min")}
 
 
 def read_val_curve(run: Path, metric: str) -> tuple[list[float], list[float], str]:

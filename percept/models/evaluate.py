@@ -85,6 +85,9 @@ def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "a
     if info["camera_preset"] != meta.camera_preset:
         raise ValueError(f"{root}: images of camera preset {info['camera_preset']!r}; {path} was trained on "
                          f"{meta.camera_preset!r}")
+    ref = None if refine is None else load_model(refine, expect_kind="obb_refine", camera_preset=meta.camera_preset)
+    if model.kind == "obb_keypoint" and ref is not None and tuple(info["image_size"]) != tuple(meta.input_size):
+        return _two_stage(model, ref, root, split, batch_size)
     if tuple(info["image_size"]) != tuple(meta.input_size):
         raise ValueError(f"{root}: images of {info['image_size'][0]}x{info['image_size'][1]} px (HxW); {path} takes "
                          f"{meta.input_size[0]}x{meta.input_size[1]}")
@@ -93,8 +96,7 @@ def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "a
     if model.kind == "obb_keypoint":
         (h0, w0), (h, w) = info["image_size"], size
         module = cls(model, OptimConfig(), 1, scale=(w0 / w, h0 / h))
-        if refine is not None:
-            module.refine = load_model(refine, expect_kind="obb_refine", camera_preset=meta.camera_preset)
+        module.refine = ref
     elif model.kind == "siamese":
         from percept.data.readers import DatasetReader
 
@@ -114,6 +116,32 @@ def evaluate_checkpoint(path: str | Path, data_root: str | Path, split: str = "a
     out = module.summarise(M.concat_records(records))
     out["loss"] = float(np.sum(losses) / len(ds))
     return out
+
+
+def _two_stage(det, ref, root: str, split: str, batch_size: int) -> dict[str, float]:
+    """The detector on frames at the refiner's size binned 2 x 2 to its own (as the EA-CTFVS
+    controller feeds it), each detection refined on the full frame; metrics in the binned
+    frame's pixels scaled to the dataset's."""
+    from torch.nn import functional as F
+
+    H, W = ref.meta.input_size
+    h, w = det.meta.input_size
+    if split != "all":
+        raise ValueError("split= other than all: a two-stage evaluation runs on a dataset at the refiner's size")
+    if (H, W) != (2 * h, 2 * w) or tuple(dataset_info(root)["image_size"]) != (H, W):
+        raise ValueError(f"{root}: a two-stage evaluation needs images of the refiner's {H}x{W}, twice the "
+                         f"detector's {h}x{w}")
+    if tuple(det.meta.extra.get("network_input_size") or (h, w)) != (h, w):
+        raise ValueError("a two-stage evaluation needs a detector that runs at its images' own size")
+    records = []
+    with torch.inference_mode():
+        for batch in DataLoader(DATASETS["obb_keypoints"](root), batch_size=batch_size):
+            full = batch["image"]
+            small = {"image": F.avg_pool2d(full, 2), "mask": batch["mask"][..., ::2, ::2],
+                     "corners": batch["corners"] / 2, "keypoints": batch["keypoints"] / 2,
+                     "keypoints_vis": batch["keypoints_vis"], "class_id": batch["class_id"]}
+            records.append(M.det_records(det, det(small["image"]), small, (2.0, 2.0), ref, full))
+    return M.summarise_det(M.concat_records(records))
 
 
 def format_metrics(kind: str, m: dict, title: str = "") -> str:

@@ -40,7 +40,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from percept.models.base import register_model
-from percept.models.obb_keypoint import VIS_TURN, Detection, turn_corners, turn_keypoints, wing_loss
+from percept.models.obb_keypoint import VIS_TURN, Detection, _conv, turn_corners, turn_keypoints, wing_loss
 
 N_POINTS = 4
 
@@ -56,7 +56,10 @@ class ObbRefineConfig:
     standard deviation as a fraction of the short side, clipped at 2 sigma), jitter_angle_deg
     (uniform +-), jitter_scale (log-uniform +-). min_visible: crops whose receptacle shows less
     than this fraction of its box (hidden behind the held plug: 14 % of obb_keypoints views show
-    under 5 %) carry no class, polarity or point loss, and the metrics leave them out."""
+    under 5 %) carry no class, polarity or point loss, and the metrics leave them out.
+    antisymmetric_polarity: the polarity logit is f(crop) - f(crop turned by 180 deg) for the
+    network's own polarity output f, so turning the crop flips the decision exactly and f only
+    has to score "this looks the right way up" (twice the forward cost)."""
 
     in_channels: int = 3
     num_classes: int = 3
@@ -75,6 +78,7 @@ class ObbRefineConfig:
     jitter_angle_deg: float = 4.0
     jitter_scale: float = 0.12
     min_visible: float = 0.3
+    antisymmetric_polarity: bool = False
 
     def __post_init__(self) -> None:
         self.crop_size = (int(self.crop_size[0]), int(self.crop_size[1]))
@@ -85,10 +89,6 @@ class ObbRefineConfig:
             raise ValueError(f"short_side_px must be in (0, crop height {h}), got {self.short_side_px}")
         if self.num_classes < 1 or self.width < 1 or self.hidden < 1:
             raise ValueError("num_classes, width and hidden must be >= 1")
-
-
-def _conv(c_in: int, c_out: int, stride: int = 1) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(c_in, c_out, 3, stride, 1, bias=False), nn.BatchNorm2d(c_out), nn.ReLU(inplace=True))
 
 
 @register_model
@@ -118,7 +118,10 @@ class ObbRefineNet(nn.Module):
             raise ValueError(f"obb_refine input {tuple(x.shape[-2:])}: expected crops of {self.config.crop_size}")
         y = self.out(self.fc(self.features(x)))
         c = self.config.num_classes
-        return {"polarity": y[:, 0], "classes": y[:, 1:1 + c], "corners": y[:, 1 + c:1 + c + 8],
+        pol = y[:, 0]
+        if self.config.antisymmetric_polarity:
+            pol = pol - self.out(self.fc(self.features(torch.flip(x, dims=(-2, -1)))))[:, 0]
+        return {"polarity": pol, "classes": y[:, 1:1 + c], "corners": y[:, 1 + c:1 + c + 8],
                 "keypoints": y[:, 1 + c + 8:]}
 
     def loss(self, outputs: dict, targets: dict) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:

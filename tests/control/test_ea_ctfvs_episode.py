@@ -63,6 +63,32 @@ def test_one_episode_with_the_shipped_checkpoints_runs_every_stage():
         assert 1 <= len(rec["trace"]["pred_t_mm"]) <= 4
 
 
+@pytest.mark.parametrize("with_refiner", [False, True])
+def test_detect_takes_the_refiners_corners_and_class(with_refiner):
+    """With a refiner the box the stages use is the refined one (its polarity and class), in
+    full-frame pixels; the refiner sees the full frame and the detections' own image size."""
+    import percept.control.ea_ctfvs as E
+    from percept.models.obb_keypoint import Detection
+
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg, c.class_id = E.EaCtfvsConfig(any_class=False), 2
+    box = np.array([[10.0, 20.0], [50.0, 20.0], [50.0, 40.0], [10.0, 40.0]])
+    seen = {}
+    c.detector = lambda small, thr: (seen.update(small=small.shape), [Detection(0, 0.9, box, box, np.full(4, 2))])[1]
+
+    def refiner(rgb, dets, size):
+        seen.update(rgb=rgb.shape, size=size)
+        return [Detection(2, d.score, np.roll(d.corners, -2, 0), d.keypoints, d.visibility) for d in dets]
+
+    c.refiner = refiner if with_refiner else None
+    got = c._detect(np.zeros((480, 640, 3), np.uint8))
+    if with_refiner:
+        assert seen == {"small": (240, 320, 3), "rgb": (480, 640, 3), "size": (240, 320)}
+        np.testing.assert_allclose(got, 2 * np.roll(box, -2, 0))
+    else:
+        assert got is None  # the detector's class 0 is not the task's class 2
+
+
 @pytest.mark.parametrize("second_better", [True, False])
 def test_two_view_polarity_keeps_the_better_view(tmp_path, monkeypatch, second_better):
     """The two-view test looks again from the half-turned pose and keeps it only when it scores

@@ -185,3 +185,26 @@ def test_refine_metrics_count_only_visible_crops():
     assert m["corner_err_px_median"] == pytest.approx(0.0, abs=1e-6)
     m_all = summarise_refine(refine_records(dec, batch))
     assert m_all["n_crops"] == 2 and m_all["polarity_right"] == 0.5 and m_all["class_right"] == 0.5
+
+
+def test_antisymmetric_polarity_flips_exactly_with_the_crop():
+    net = make_model("obb_refine", crop_size=[32, 64], short_side_px=12, width=2, hidden=8,
+                     antisymmetric_polarity=True).eval()
+    torch.nn.init.normal_(net.out.weight, std=0.1)
+    x = torch.rand(3, 3, 32, 64)
+    with torch.no_grad():
+        a, b = net(x)["polarity"], net(torch.flip(x, dims=(-2, -1)))["polarity"]
+    assert torch.allclose(a, -b, atol=1e-5) and a.abs().min() > 0
+
+
+def test_refined_maps_detections_through_the_full_frame_and_back():
+    from percept.models.training.metrics import refined
+
+    net = make_model("obb_refine", crop_size=[32, 64], short_side_px=12, width=2, hidden=8).eval()
+    torch.nn.init.normal_(net.out.weight, std=0.05)
+    frames = torch.rand(1, 3, 96, 128)
+    c = (box(cx=60, cy=40, length=30, short=12) / 2).numpy().astype(np.float64)  # in the 48 x 64 image
+    d = Detection(0, 0.6, c, c.copy(), np.array([2, 2, 2, 2]))
+    (got,) = refined(net, [[d]], frames, (48, 64))[0]
+    (full,) = apply_refinement(net, frames[0], [Detection(0, 0.6, 2 * c, 2 * c, d.visibility)])
+    assert np.allclose(got.corners, full.corners / 2, atol=1e-5) and got.class_id == full.class_id

@@ -81,15 +81,15 @@ def polygon_iou(a: np.ndarray, b: np.ndarray) -> float:
     return float(pa.intersection(pb).area / union) if union > 0 else 0.0
 
 
-def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = (1.0, 1.0), refine=None) -> dict:
+def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = (1.0, 1.0), refine=None,
+                full_images: torch.Tensor | None = None) -> dict:
     """Detector outputs and the collated batch -> per-image records. scale: (sx, sy) from the
     network input back to dataset pixels (dataset size / input size). refine: an obb_refine
-    model whose second stage re-judges each detection on a crop of the network input."""
+    model whose second stage re-judges each detection on a crop of ``full_images`` (N, 3, H, W),
+    frames of the same optics as the network input at k times its size (None: the input itself)."""
     dets = model.decode(outputs)
     if refine is not None:
-        from percept.models.obb_refine import apply_refinement
-
-        dets = [apply_refinement(refine, batch["image"][b].cpu(), d) for b, d in enumerate(dets)]
+        dets = refined(refine, dets, batch["image"] if full_images is None else full_images, batch["image"].shape[-2:])
     s = np.array(scale, np.float64)
     found, right, iou, ang, ang180 = [], [], [], [], []
     kp_err = []
@@ -119,6 +119,21 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
     return {"found": np.array(found), "right_class": np.array(right), "obb_iou": np.array(iou),
             "angle_err_deg": np.array(ang), "box_angle_err_deg": np.array(ang180),
             "kp_err_px": np.array(kp_err, np.float64), "visible": np.array(visible, np.float64)}
+
+
+def refined(refine, dets: list, frames: torch.Tensor, size: tuple[int, int]) -> list:
+    """Per image, the detections (pixels of a (h, w) = ``size`` image) refined on its frame
+    (3, H, W) of ``frames`` and mapped back to the (h, w) pixels (as BoxRefiner does)."""
+    from percept.models.obb_keypoint import Detection
+    from percept.models.obb_refine import apply_refinement
+
+    k = frames.shape[-1] / size[-1]
+    out = []
+    for b, det in enumerate(dets):
+        up = [Detection(d.class_id, d.score, d.corners * k, d.keypoints * k, d.visibility) for d in det]
+        out.append([Detection(d.class_id, d.score, d.corners / k, d.keypoints / k, d.visibility)
+                    for d in apply_refinement(refine, frames[b].cpu(), up)])
+    return out
 
 
 def summarise_det(r: dict) -> dict:
