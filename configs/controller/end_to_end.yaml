@@ -3,6 +3,7 @@ description: >-
 params:
   bottleneck: demos/ea_ctfvs.npz   # python -m percept.eval.ea_ctfvs_capture task=<part> out=demos/ea_ctfvs.npz
   detector: checkpoints/obb_keypoint.pt
+  refiner: checkpoints/obb_refine.pt   # the detector's second stage on the full frame (class, polarity, corners)
   siamese: checkpoints/siamese_ei.pt
 env:
   obs_cameras: {hand: rgbd}

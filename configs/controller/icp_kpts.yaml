@@ -3,6 +3,7 @@ description: >-
 params:
   bottleneck: demos/ea_ctfvs.npz
   detector: checkpoints/obb_keypoint.pt
+  refiner: checkpoints/obb_refine.pt   # the detector's second stage on the full frame (class, polarity, corners)
   siamese: checkpoints/siamese_ei.pt   # unused (hashed with the cell like the other files)
 env:
   obs_cameras: {hand: rgbd}

@@ -95,6 +95,12 @@ def select_box(detections: list, class_id: int, any_class: bool):
     return None
 
 
+def _edge_angle(corners: np.ndarray) -> float:
+    """Image angle (rad, atan2(dv, du)) of a box's corner0 -> corner1 edge."""
+    d = np.asarray(corners[1], float) - np.asarray(corners[0], float)
+    return float(np.arctan2(d[1], d[0]))
+
+
 @dataclass
 class EaCtfvsConfig(ScriptConfig):
     """bottleneck: the bottleneck file (``.npz``, one entry per part; hashed into the cell
@@ -135,7 +141,10 @@ class EaCtfvsConfig(ScriptConfig):
     image rotation 50-70 % of the true yaw, with the right sign. Off by default: with 3 steps
     (dsub_a3 / dsub_a1 at 15 cm, 6 episodes each) dsub_a3 went from 2/6 to 3/6 and its
     successes ended within 0.5 deg, but on dsub_a1 the search jumped between -2.7 and +3 deg
-    (still 6/6, ending 0.9-2.2 deg off in yaw)."""
+    (still 6/6, ending 0.9-2.2 deg off in yaw). yaw_source: "image" (that rotation search) or
+    "box" (the live box's image angle against the stored box's; with the refiner's 0.4-0.7 deg
+    boxes). yaw_tol_deg: a measured angle under this ends the refinement (the box's noise is
+    about 0.5 deg; a jam needs more than 1.2 deg on dsub_a3)."""
 
     checkpoint_params = ("bottleneck", "detector", "refiner", "siamese")
 
@@ -162,6 +171,8 @@ class EaCtfvsConfig(ScriptConfig):
     max_step_mm: float = 3.0
     max_step_deg: float = 3.0
     yaw_refine: int = 0
+    yaw_source: str = "image"
+    yaw_tol_deg: float = 0.1
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -171,6 +182,8 @@ class EaCtfvsConfig(ScriptConfig):
             raise ValueError(f"gain must be in (0, 1], got {self.gain}")
         if self.polarity_check not in ("two_views", "turned_reference", "off"):
             raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
+        if self.yaw_source not in ("image", "box"):
+            raise ValueError(f"yaw_source must be 'image' or 'box', got {self.yaw_source!r}")
         if self.descend not in ("taught", "tool", "world"):
             raise ValueError(f"descend must be 'taught', 'tool' or 'world', got {self.descend!r}")
 
@@ -345,9 +358,16 @@ class EaCtfvsController:
         """One yaw-only correction from the image (``yaw_refine``), or the insertion."""
         if self.yaw_steps >= self.cfg.yaw_refine:
             return self._start_insert(obs)
-        angle, _ = image_rotation(self._frame(obs).rgb, self.bn.rgb, self.bn.corners)
-        self._trace.setdefault("yaw_image_deg", []).append(angle)
-        if abs(angle) < 0.1:
+        rgb = self._frame(obs).rgb
+        if self.cfg.yaw_source == "box":  # the (refined) box's image angle against the stored box's
+            corners = self._detect(rgb)
+            if corners is None:
+                return self._start_insert(obs)
+            angle = (np.rad2deg(_edge_angle(corners) - _edge_angle(self.bn.corners)) + 90.0) % 180.0 - 90.0
+        else:
+            angle, _ = image_rotation(rgb, self.bn.rgb, self.bn.corners)
+        self._trace.setdefault("yaw_image_deg", []).append(float(angle))
+        if abs(angle) < self.cfg.yaw_tol_deg:
             return self._start_insert(obs)
         self.yaw_steps += 1
         Tp = make_pose(t=self.pivot_E)

@@ -213,3 +213,34 @@ def test_image_rotation_finds_the_turn_of_a_textured_box():
         live = cv2.warpAffine(ref, cv2.getRotationMatrix2D((120.0, 100.0), a, 1.0), (240, 200), borderValue=(90, 90, 90))
         found, ncc = image_rotation(live, ref, box)
         assert found == pytest.approx(-a, abs=0.11) and ncc > 0.95  # the turn that undoes it
+
+
+def test_box_yaw_source_has_the_image_rotations_sign(monkeypatch):
+    """yaw_source=box measures the same angle as the image-rotation search on one turned image:
+    the live box's edge angle against the stored box's, so both turn the hand the same way."""
+    from types import SimpleNamespace
+
+    import cv2
+
+    import percept.control.ea_ctfvs as E
+    from percept.control.ea_ctfvs_bottleneck import Bottleneck
+    from percept.control.ea_ctfvs_polarity import image_rotation
+
+    rng = np.random.default_rng(6)
+    ref = np.full((200, 240, 3), 90, np.uint8)
+    ref[60:140, 100:140] = cv2.GaussianBlur(rng.integers(0, 255, (80, 40), dtype=np.uint8), (5, 5), 1.5)[..., None].repeat(3, 2)
+    box = np.array([[100.0, 60.0], [140.0, 60.0], [140.0, 140.0], [100.0, 140.0]])
+    M = cv2.getRotationMatrix2D((120.0, 100.0), 1.5, 1.0)
+    live = cv2.warpAffine(ref, M, (240, 200), borderValue=(90, 90, 90))
+    live_box = np.c_[box, np.ones(4)] @ M.T
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg = E.EaCtfvsConfig(yaw_refine=1, yaw_source="box")
+    c.bn = Bottleneck("dsub_a1", ref, box, np.eye(4), np.eye(4), 0.12, {})
+    c.pivot_E = np.array([0.0, 0.0, -0.136])
+    c._trace, c.setpoint, c.yaw_steps, c.phase = {}, np.eye(4), 0, "yaw"
+    c._frame = lambda obs: SimpleNamespace(rgb=live)
+    c._detect = lambda rgb: np.roll(live_box, -2, 0)  # the half-turned order measures the same angle
+    c._yaw(SimpleNamespace(T_BE=np.eye(4), t=0.0))
+    (measured,) = c._trace["yaw_image_deg"]
+    assert measured == pytest.approx(image_rotation(live, ref, box)[0], abs=0.11)
+    assert measured == pytest.approx(-1.5, abs=1e-6)
