@@ -51,13 +51,14 @@ from percept.data.testing import tiny_dataset
 from percept.models import make_model, read_checkpoint, save_checkpoint
 from percept.models.evaluate import evaluate_checkpoint
 from percept.models.training.config import DATA_KIND, train_config_from_dict
-from percept.models.training.data import PerceptDataModule, dataset_info
-from percept.models.training.run import build_module, input_size
-from percept.perception.learned import BoxKeypointDetector, PoseOffsetEstimator, RingSegmenter
+from percept.models.training.data import dataset_info
+from percept.models.training.run import build_module, data_module, input_size
+from percept.perception.learned import BoxKeypointDetector, BoxRefiner, PoseOffsetEstimator, RingSegmenter
 
 ROOT = Path(__file__).resolve().parents[1]
-EXPERIMENTS = ("unet_ring", "obb_keypoint", "siamese_ei", "siamese_whole")
-PREDICTORS = {"unet": RingSegmenter, "obb_keypoint": BoxKeypointDetector, "siamese": PoseOffsetEstimator}
+EXPERIMENTS = ("unet_ring", "obb_keypoint", "obb_refine", "siamese_ei", "siamese_whole")
+PREDICTORS = {"unet": RingSegmenter, "obb_keypoint": BoxKeypointDetector, "obb_refine": BoxRefiner,
+              "siamese": PoseOffsetEstimator}
 #: images of each small benchmark dataset (the train split gets ~80 %; batches repeat images)
 N_IMAGES = 10
 
@@ -120,7 +121,7 @@ def time_training(cfg, steps: int) -> dict:
     """Samples/s of ``steps`` training steps of ``cfg`` (after one warm-up step)."""
     torch.manual_seed(0)
     info = dataset_info(cfg.data.root)
-    dm = PerceptDataModule(cfg.data, cfg.data_kind, input_size(cfg, info["image_size"]))
+    dm = data_module(cfg, info)
     dm.setup("fit")
     module = build_module(cfg, dm).train()
     opt = module.configure_optimizers()
@@ -192,6 +193,16 @@ def time_api(path: Path, root: Path, calls: int, threads: int, budget_s: float =
         ref = pred.reference(s_ref["rgb"], s_ref["corners_uv"])
         call = lambda: pred(ref, rgb, corners)  # noqa: E731
         inputs = (ref.input, pred.reference(rgb, corners).input)  # the prepared tensors (Reference.input)
+    elif obj["kind"] == "obb_refine":  # one detection: the sample's true box
+        from percept.models.obb_keypoint import Detection
+        from percept.models.obb_refine import crop_images, crop_transform
+        from percept.models.preprocess import image_to_tensor
+
+        det = Detection(int(s["class_id"]), 1.0, s["corners_uv"].astype(np.float64), s["keypoints_uv"].astype(np.float64),
+                        s["keypoints_vis"].astype(np.int64))
+        call = lambda: pred(rgb, [det])  # noqa: E731
+        A = crop_transform(torch.as_tensor(det.corners[None], dtype=torch.float32), pred.model.config)
+        inputs = (crop_images(image_to_tensor(rgb), A, pred.model.config.crop_size),)
     else:
         call = lambda: pred(rgb)  # noqa: E731
         inputs = (pred.prepare(rgb),)

@@ -70,6 +70,12 @@ def input_size(cfg: TrainConfig, image_size: tuple[int, int]) -> tuple[int, int]
     return round_size(image_size, multiple)
 
 
+def data_module(cfg: TrainConfig, info: dict) -> PerceptDataModule:
+    """The data module of ``cfg`` over its dataset (``info``: :func:`dataset_info` of it)."""
+    return PerceptDataModule(cfg.data, cfg.data_kind, input_size(cfg, info["image_size"]),
+                             refine=cfg.model if cfg.model_name == "obb_refine" else None)
+
+
 def build_module(cfg: TrainConfig, dm: PerceptDataModule) -> pl.LightningModule:
     """The model (from cfg.model; a Siamese net's input_size follows the data) in its Lightning module."""
     model_cfg = cfg.model
@@ -150,8 +156,7 @@ def train(cfg: TrainConfig) -> TrainResult:
         torch.set_num_threads(cfg.trainer.threads)
     pl.seed_everything(cfg.seed, workers=True, verbose=False)
     info = dataset_info(cfg.data.root)
-    dm = PerceptDataModule(cfg.data, cfg.data_kind, input_size(cfg, info["image_size"]),
-                           refine=cfg.model if cfg.model_name == "obb_refine" else None)
+    dm = data_module(cfg, info)
     module = build_module(cfg, dm)
     resumed = resume_point(cfg, out)
     (out / "config.yaml").write_text(yaml.safe_dump(train_config_to_dict(cfg), sort_keys=False))
