@@ -233,17 +233,20 @@ class InsertionEnv:
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             raise ValueError("Command.T_BE must be a finite (4, 4) pose")
         gains = cmd.gains(*self.ee.configured_gains()) if cmd.sets_gains else None
-        self._advance(self._target, T, float(cmd.gripper), self.n_steps, cmd.force, cmd.torque, gains)
+        self._advance(self._target, T, float(cmd.gripper), self.n_steps, cmd.force, cmd.torque, gains,
+                      cmd.compliance_centre)
         self._target, self._gripper = T, float(cmd.gripper)
         return self.observe(images=bool(cmd.images))
 
     def _advance(self, T0: np.ndarray, T1: np.ndarray, gripper: float, n_steps: int,
                  force: np.ndarray | None = None, torque: np.ndarray | None = None,
-                 gains: tuple | None = None) -> None:
+                 gains: tuple | None = None, centre: np.ndarray | None = None) -> None:
         """``n_steps`` physics steps moving the set-point T0 -> T1, with the gripper at
         ``gripper``, the commanded wrench overlay ``force`` / ``torque`` (world, N / Nm) and
-        impedance ``gains`` (K_t, K_r, D_t, D_r; None = the configured ones, also at reset)."""
+        impedance ``gains`` (K_t, K_r, D_t, D_r; None = the configured ones, also at reset) and
+        the compliance ``centre`` (3,) in E (m; None = the TCP, also at reset)."""
         m, d = self.model, self.data
+        self.ee.set_compliance_centre(centre)
         if gains is None:
             self.ee.restore_gains()
         else:

@@ -117,6 +117,10 @@ class Command:
       DLR path's push against the hole contour) or one sample of an oscillation.
     torque: (3,) torque overlay (Nm, world frame) about the TCP, added to
       ``tau = K_r log(R_d R^T) - D_r omega``.
+    compliance_centre: (3,) point of the hand frame E (m) where the translational stiffness and
+      damping act (e.g. the held peg's tip, a task-frame compliance centred on the part); None =
+      the TCP (E's origin, the default law). The rotational law and the overlay's point of
+      application (the TCP) stay as they are.
     images: False when the controller will not look at the cameras in the next
       Observation (e.g. a force-guided search): it then comes with ``images == {}``, which
       only saves the simulator's rendering (a real cell's cameras would stream anyway).
@@ -131,6 +135,7 @@ class Command:
     damping_r: float | np.ndarray | None = None
     force: np.ndarray | None = None
     torque: np.ndarray | None = None
+    compliance_centre: np.ndarray | None = None
     images: bool = True
 
     def __post_init__(self) -> None:
@@ -148,6 +153,8 @@ class Command:
         self.damping_r = _rot(self.damping_r, "damping_r")
         self.force = _vec3(self.force, "force")
         self.torque = _vec3(self.torque, "torque")
+        self.compliance_centre = _field(self.compliance_centre, "compliance_centre", (3,),
+                                        "three finite numbers (a point of the hand frame E, m)")
         for name in ("stiffness_t", "stiffness_r"):
             v = getattr(self, name)
             if v is not None and np.any(np.asarray(v) <= 0):

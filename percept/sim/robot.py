@@ -80,6 +80,22 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
         a.gainprm[0] = 0.0
         a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
         a.biasprm[:3] = [0.0, -float(K_r[i] - K_r.min()), -float(D_r3[i] - D_r3.min())]
+    # Optional compliance centre (FloatingEndEffector.set_compliance_centre): a site on the
+    # end-effector at a point c of E and a world-aligned mocap at the set-point's copy of it; three
+    # actuators between them carry the translational spring and damper when a centre is set. Their
+    # coefficients are zero otherwise (no force, no damping term: the law is the joints' alone).
+    ee.add_site(name="ee_cc", pos=[0, 0, 0], size=[0.002, 0, 0], group=5)
+    cc_ref = spec.worldbody.add_body(name="ee_cc_ref", mocap=True)
+    cc_ref.add_site(name="ee_cc_ref_site", pos=[0, 0, 0], size=[0.002, 0, 0], group=5)
+    for i, axis in enumerate(("x", "y", "z")):
+        gear = [0.0] * 6
+        gear[i] = 1.0
+        a = spec.add_actuator(name=f"ee_cc_{axis}", target="ee_cc", refsite="ee_cc_ref_site",
+                              trntype=mujoco.mjtTrn.mjTRN_SITE, gear=gear)
+        a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+        a.gainprm[0] = 0.0
+        a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+        a.biasprm[:3] = [0.0, 0.0, 0.0]
 
     hand = ee.add_body(name="hand", gravcomp=1.0)
     hand.add_site(name="ft_site", pos=[0, 0, 0.06], size=[0.005, 0, 0])
@@ -170,6 +186,13 @@ class FloatingEndEffector:
         self.dof_r = np.arange(r, r + 3)
         self.rot_act = np.array([m.actuator(f"ee_rot_{a}").id for a in "xyz"])
         self.ref_mocap = m.body_mocapid[m.body("ee_ref").id]
+        self.cc_site = m.site("ee_cc").id
+        # Compiled at E's origin, the site would be flagged "same frame as its body", and the
+        # kinematics would then ignore the position set_compliance_centre writes into site_pos.
+        m.site_sameframe[self.cc_site] = 0
+        self.cc_act = np.array([m.actuator(f"ee_cc_{a}").id for a in "xyz"])
+        self.cc_mocap = m.body_mocapid[m.body("ee_cc_ref").id]
+        self._centre: np.ndarray | None = None  # compliance centre in E (m); None: the TCP
         # The compiled (configured) gains, restored bit for bit when a Command sets none.
         self._configured = self._read_gains()
         self._configured_ball = (m.jnt_stiffness[self.jid_r].copy(), m.dof_damping[self.dof_r].copy())
@@ -184,7 +207,51 @@ class FloatingEndEffector:
         K_r = float(m.jnt_stiffness[self.jid_r]) - bias[:, 1]
         D_r = m.dof_damping[self.dof_r].copy() - bias[:, 2]
         K_r_out: float | np.ndarray = float(K_r[0]) if np.all(K_r == K_r[0]) else K_r
-        return m.jnt_stiffness[self.jid_t].copy(), K_r_out, m.dof_damping[self.dof_t].copy(), D_r
+        # The translational spring sits on the joints or on the centre's actuators (the other is 0).
+        cc = m.actuator_biasprm[self.cc_act]
+        return m.jnt_stiffness[self.jid_t] - cc[:, 1], K_r_out, m.dof_damping[self.dof_t] - cc[:, 2], D_r
+
+    def _apply_translational(self, K_t: np.ndarray, D_t: np.ndarray) -> None:
+        """Put K_t (3,) N/m / D_t (3,) N s/m on the slide joints (no centre: the TCP) or on the
+        compliance-centre actuators (joints' springs and dampers 0)."""
+        m = self.model
+        K_t, D_t = np.asarray(K_t, float), np.asarray(D_t, float)
+        if self._centre is None:
+            m.jnt_stiffness[self.jid_t] = K_t
+            m.dof_damping[self.dof_t] = D_t
+            m.actuator_biasprm[self.cc_act, 1:3] = 0.0
+        else:
+            m.jnt_stiffness[self.jid_t] = 0.0
+            m.dof_damping[self.dof_t] = 0.0
+            m.actuator_biasprm[self.cc_act, 1] = -K_t
+            m.actuator_biasprm[self.cc_act, 2] = -D_t
+
+    def set_compliance_centre(self, c_E: np.ndarray | None) -> None:
+        """Centre of the translational stiffness at the point ``c_E`` (3,) of the hand frame E (m),
+        e.g. the held peg's tip; ``None`` = the TCP (the default law, bit for bit).
+
+        With a centre, the translational spring and damper act on that point and its copy in the
+        set-point, ``F_c = K_t (p_d + R_d c - p - R c) - D_t v_c`` (world axes) at the point, and
+        the rotational law is unchanged: a lateral force at the centre then shifts the hand without
+        turning it, as a peg-centred (task-frame) compliance does; at the TCP the same force is a
+        moment ``(R c) x F`` about the TCP and turns the peg by |c| F / K_r. The gains in force are
+        kept; only where the spring acts moves."""
+        c = None if c_E is None else np.asarray(c_E, float).reshape(3)
+        if c is None and self._centre is None:
+            return
+        if c is not None and self._centre is not None and np.array_equal(c, self._centre):
+            return
+        K_t, _, D_t, _ = self._read_gains()
+        self._centre = None if c is None else c.copy()
+        self.model.site_pos[self.cc_site] = 0.0 if c is None else c
+        self._apply_translational(K_t, D_t)
+        if self._centre is not None:  # the reference follows the current set-point
+            self._set_ref(self.model.qpos_spring[self.qadr].copy(),
+                          self.model.qpos_spring[self.qadr_rot:self.qadr_rot + 4].copy())
+
+    def compliance_centre(self) -> np.ndarray | None:
+        """The compliance centre in E (3,) m, or None (the TCP)."""
+        return None if self._centre is None else self._centre.copy()
 
     # --- commands ----------------------------------------------------------
     def _set_ref(self, p: np.ndarray, q: np.ndarray) -> None:
@@ -192,6 +259,8 @@ class FloatingEndEffector:
         self.model.qpos_spring[self.qadr_rot:self.qadr_rot + 4] = q
         self.data.mocap_pos[self.ref_mocap] = p
         self.data.mocap_quat[self.ref_mocap] = q
+        if self._centre is not None:
+            self.data.mocap_pos[self.cc_mocap] = p + quat_to_mat(q) @ self._centre
 
     def set_pose_target(self, T_BE: np.ndarray) -> None:
         """Move the impedance set-point (spring reference) to ``T_BE`` (world frame)."""
@@ -228,9 +297,8 @@ class FloatingEndEffector:
         m = self.model
         K3 = np.broadcast_to(np.asarray(K_r, float), (3,))
         D3 = np.broadcast_to(np.asarray(D_r, float), (3,))
-        m.jnt_stiffness[self.jid_t] = np.asarray(K_t, float)
+        self._apply_translational(K_t, D_t)
         m.jnt_stiffness[self.jid_r] = float(K3.min())
-        m.dof_damping[self.dof_t] = np.asarray(D_t, float)
         m.dof_damping[self.dof_r] = float(D3.min())
         m.actuator_biasprm[self.rot_act, 1] = -(K3 - K3.min())
         m.actuator_biasprm[self.rot_act, 2] = -(D3 - D3.min())
@@ -241,9 +309,8 @@ class FloatingEndEffector:
         if self._gains_changed:
             m = self.model
             K_t, _, D_t, _ = self._configured
-            m.jnt_stiffness[self.jid_t] = K_t
+            self._apply_translational(K_t, D_t)
             m.jnt_stiffness[self.jid_r] = self._configured_ball[0]
-            m.dof_damping[self.dof_t] = D_t
             m.dof_damping[self.dof_r] = self._configured_ball[1]
             m.actuator_biasprm[self.rot_act] = self._configured_bias
             self._gains_changed = False
