@@ -36,7 +36,8 @@ higher up for ``stall_s`` it ends as ``stalled``; or on ``timeout_s``.
 
 Trace (one entry per act call; filter values repeat between filter steps): the estimate
 ``est_x/y/z_mm`` (world), the weighted sample spread ``spread_x/y/z_mm``, ``path_index``,
-``d_T_mm`` / ``d_R_deg``, ``blob_u/v_px`` (NaN when none), ``filter_ms`` and ``n_eff``.
+``d_T_mm`` / ``d_R_deg``, ``blob_u/v_px`` (NaN when none), ``filter_ms``, ``n_eff`` and the
+measured contact force on the peg ``fx/fy/fz_N`` (world; the filter's tactile input).
 """
 from __future__ import annotations
 
@@ -53,7 +54,7 @@ from percept.strict import ConfigError
 
 TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
               "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff", "vel_x_mm_s", "vel_y_mm_s",
-              "reinit")
+              "reinit", "fx_N", "fy_N", "fz_N")
 
 
 @dataclass
@@ -90,7 +91,11 @@ class DlrConfig:
     detector measures, :func:`percept.perception.blob.far_wall_point_H`, computed at the first
     detection from the told receptacle pose, the receptacle's CAD and the believed camera pose)
     or "origin" (the seed: the hole origin H). clear_blob, max_speed_mm_s (None: unbounded),
-    reinit_px (None: off): FilterParams.clear_blob / max_speed / reinit_px."""
+    reinit_px (None: off), rigid_estimate: FilterParams.clear_blob / max_speed / reinit_px /
+    rigid_estimate (the estimate the path follows and the trace holds is the rigid-contact one).
+    compliance_centre: "tip" (the translational stiffness acts at the held peg's tip, nominal
+    grasp: ``Command.compliance_centre``, the seed's compliance centred on the peg) or "tcp" (our
+    end-effector's default, 80 mm above the tip: a lateral wall force at the tip turns the peg)."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -131,6 +136,8 @@ class DlrConfig:
     clear_blob: bool = True
     max_speed_mm_s: float | None = 10.0
     reinit_px: float | None = 50.0
+    rigid_estimate: bool = True
+    compliance_centre: str = "tip"
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -145,6 +152,8 @@ class DlrConfig:
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")
+        if self.compliance_centre not in ("tip", "tcp"):
+            raise ConfigError(f"dlr_pf.compliance_centre must be 'tip' or 'tcp', got {self.compliance_centre!r}")
         if self.blob_feature not in ("far_wall", "origin"):
             raise ConfigError(f"dlr_pf.blob_feature must be 'far_wall' or 'origin', got {self.blob_feature!r}")
         if int(self.start_step) != self.start_step or self.start_step < 1:
@@ -171,6 +180,8 @@ class DlrParticleFilterController:
         self.detector = BlobDetector(from_dict(BlobParams, cfg.blob, "controller.dlr_pf.blob"))
         self.T_OE = np.asarray(self.part.grasp.T_OG, float)  # E in O: T_BE = T_BO @ T_OG
         self.T_EO = inv_pose(self.T_OE)
+        # The peg tip (O's origin) in E: the compliance centre sent in each Command (or None: TCP).
+        self.centre_E = self.T_EO[:3, 3].copy() if cfg.compliance_centre == "tip" else None
         self.mass = float(self.part.obj.mass)
         self.com_O = np.asarray(self.part.obj.visuals[0].mesh.center_mass, float)
         self.frames = interpolate_path(cfg.path, cfg.points_per_mm, cfg.points_per_deg,
@@ -211,7 +222,7 @@ class DlrParticleFilterController:
                               likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band,
                               sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
                               max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
-                              reinit_px=c.reinit_px)
+                              reinit_px=c.reinit_px, rigid_estimate=c.rigid_estimate)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
@@ -268,6 +279,8 @@ class DlrParticleFilterController:
         wrench = contact_wrench_in_peg(obs.wrench, obs.T_BE, self.T_EO, self.mass, self.com_O) \
             if self.pf.params.uses_tactile else None
         rep = self.pf.step(obs.t, T_BO, wrench, uv)
+        if wrench is not None:  # the measured contact force on the peg, world (N)
+            self.last.update(zip(("fx_N", "fy_N", "fz_N"), (float(v) for v in T_BO[:3, :3] @ wrench[:3])))
         self.n_filter += 1
         est, spr = rep.estimate, rep.spread
         self.last.update(est_x_mm=1e3 * est[0], est_y_mm=1e3 * est[1], est_z_mm=1e3 * est[2],
@@ -321,7 +334,7 @@ class DlrParticleFilterController:
         R = obs.T_BE[:3, :3]
         cmd = Command(self.target.copy(), 0.0, stiffness_t=c.stiffness_t, stiffness_r=c.stiffness_r,
                       force=_wave(c.force_amp, c.force_freq, t_mid),
-                      torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid))
+                      torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid), compliance_centre=self.centre_E)
         return Action(cmd, phase, done)
 
     def _tip_H(self, obs: Observation) -> np.ndarray:

@@ -81,6 +81,11 @@ class FilterParams:
     reinit_px: when a clear blob (as above) lies farther than this from every sample's
     projection, the samples are drawn anew along its ray (z band as at the start, velocity the
     current weighted mean): sensor resetting, beyond the seed (None: off).
+    rigid_estimate: report the estimate of a rigid contact: the weighted mean minus the virtual
+    penetration that explains the measured contact force, ``R_BO f_O / stiffness`` (a flat-face
+    contact pressed with f sits f / k deep in the penalty model, so the mean hole lies that far
+    along the force: 20 N on the floor put it 0.8 mm too high). Beyond the seed; the samples
+    themselves are unchanged.
     """
 
     n_samples: int = 320
@@ -103,6 +108,7 @@ class FilterParams:
     clear_blob: bool = False
     max_speed: float | None = None
     reinit_px: float | None = None
+    rigid_estimate: bool = False
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -372,11 +378,14 @@ class ParticleFilter:
         P = self.x
         mean = w @ P
         var = w @ (P - mean) ** 2
+        est = mean[0::2].copy()
+        if p.rigid_estimate and tactile_used and wrench_O is not None:
+            est -= np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3] / self.model.stiffness
         self.weights = w  # before resampling, for plots of the sample distribution
         idx = systematic_resample(w, self.rng)
         self.x = self.x[idx].copy()
         self.log_w = np.zeros(len(self.x))
-        return StepReport(t=self.t, estimate=mean[0::2].copy(), velocity=mean[1::2].copy(),
+        return StepReport(t=self.t, estimate=est, velocity=mean[1::2].copy(),
                           spread=np.sqrt(var[0::2]), n_eff=float(1.0 / np.sum(w ** 2)),
                           visual_used=visual_used, tactile_used=tactile_used, blob_lost=blob_lost,
                           n_occluded=n_occ, n_bridge=n_bridge, n_invalid=n_invalid,

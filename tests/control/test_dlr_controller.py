@@ -76,3 +76,21 @@ def test_lateral_release_keeps_the_axial_set_point_and_orientation(knowledge):
     ctrl._release_lateral(obs)
     assert np.allclose(ctrl.target[:3, 3], [0.012, -0.001, 0.030])
     assert np.allclose(ctrl.target[:3, :3], R)
+
+
+def test_commands_carry_the_compliance_centre_at_the_peg_tip(knowledge):
+    """compliance_centre "tip" (default): every Command puts the translational stiffness at the
+    held peg's tip (O's origin in E, nominal grasp); "tcp" leaves it at the TCP (None)."""
+    from percept.geometry.se3 import inv_pose
+
+    blank = np.full((120, 160, 3), 140, np.uint8)
+    tip_E = inv_pose(np.asarray(knowledge.part.grasp.T_OG, float))[:3, 3]
+    ctrl = make_controller("dlr_pf", knowledge, {})
+    ctrl.reset(_obs(0.0, blank))
+    c = ctrl.act(_obs(0.0, blank)).command.compliance_centre
+    assert np.allclose(c, tip_E) and tip_E[2] < -0.05  # the tip lies well below the TCP
+    ctrl = make_controller("dlr_pf", knowledge, {"compliance_centre": "tcp"})
+    ctrl.reset(_obs(0.0, blank))
+    assert ctrl.act(_obs(0.0, blank)).command.compliance_centre is None
+    with pytest.raises(ConfigError, match="compliance_centre"):
+        make_controller("dlr_pf", knowledge, {"compliance_centre": "wrist"})
