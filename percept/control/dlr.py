@@ -49,6 +49,7 @@ from percept.control.base import Action, TaskKnowledge, register_controller
 from percept.control.motion import step_toward
 from percept.control.path import TILT_AND_ALIGN, AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
+from percept.geometry.so3 import rot_z
 from percept.sim.observation import Command, Observation
 from percept.strict import ConfigError
 
@@ -95,7 +96,12 @@ class DlrConfig:
     rigid_estimate (the estimate the path follows and the trace holds is the rigid-contact one).
     compliance_centre: "tip" (the translational stiffness acts at the held peg's tip, nominal
     grasp: ``Command.compliance_centre``, the seed's compliance centred on the peg) or "tcp" (our
-    end-effector's default, 80 mm above the tip: a lateral wall force at the tip turns the peg)."""
+    end-effector's default, 80 mm above the tip: a lateral wall force at the tip turns the peg).
+    peg_yaw_deg: the peg (and hand) turned this much about the hole axis on the whole path (its
+    seated orientation times Rz; 90 deg keeps the round and square pairs seated by symmetry): at
+    90 the path's tilt (about H's y) is about the hand's x axis, where the two pads resist with
+    their normal forces, instead of about the finger axis, where only the pads' torsional
+    friction holds the peg (our addition)."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -138,6 +144,7 @@ class DlrConfig:
     reinit_px: float | None = 50.0
     rigid_estimate: bool = True
     compliance_centre: str = "tip"
+    peg_yaw_deg: float = 90.0
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -184,13 +191,13 @@ class DlrParticleFilterController:
         self.centre_E = self.T_EO[:3, 3].copy() if cfg.compliance_centre == "tip" else None
         self.mass = float(self.part.obj.mass)
         self.com_O = np.asarray(self.part.obj.visuals[0].mesh.center_mass, float)
-        self.frames = interpolate_path(cfg.path, cfg.points_per_mm, cfg.points_per_deg,
-                                       self.part.T_HO_seated, cfg.scale_xyz)
+        R_HO = rot_z(np.deg2rad(cfg.peg_yaw_deg)) @ np.asarray(self.part.T_HO_seated, float)[:3, :3]
+        self.frames = interpolate_path(cfg.path, cfg.points_per_mm, cfg.points_per_deg, R_HO, cfg.scale_xyz)
         self.executor = AdaptivePathExecutor(self.frames, 1e-3 * cfg.d_t_max_mm, np.deg2rad(cfg.d_r_max_deg))
         # The last segment (row L-1 -> row L) pushes past the floor: its frames beyond the stop
         # are never reached, so the episode may end anywhere on it once the peg is at rest.
         self.final_start = len(interpolate_path(cfg.path[:-1], cfg.points_per_mm, cfg.points_per_deg,
-                                                self.part.T_HO_seated, cfg.scale_xyz)) - 1 if len(cfg.path) > 1 else 0
+                                                R_HO, cfg.scale_xyz)) - 1 if len(cfg.path) > 1 else 0
         self.pf = None
         self._trace: dict[str, list[float]] = {k: [] for k in TRACE_KEYS}
 

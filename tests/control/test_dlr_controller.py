@@ -94,3 +94,18 @@ def test_commands_carry_the_compliance_centre_at_the_peg_tip(knowledge):
     assert ctrl.act(_obs(0.0, blank)).command.compliance_centre is None
     with pytest.raises(ConfigError, match="compliance_centre"):
         make_controller("dlr_pf", knowledge, {"compliance_centre": "wrist"})
+
+
+@pytest.mark.parametrize("yaw, axis", [(0.0, 1), (90.0, 0)])
+def test_peg_yaw_turns_the_path_tilt_onto_the_hand_x_axis(knowledge, yaw, axis):
+    """The path tilts the peg 10 deg about H's y; with peg_yaw_deg 0 that is the finger axis
+    (E's y, where only the pads' torsional friction holds the peg), with 90 the hand's x axis."""
+    from percept.geometry.so3 import so3_log
+
+    ctrl = make_controller("dlr_pf", knowledge, {"peg_yaw_deg": yaw})
+    T_OE = np.asarray(knowledge.part.grasp.T_OG, float)
+    R_tilted = (ctrl.frames[0] @ T_OE)[:3, :3]  # row 0: tilted 10 deg
+    R_upright = (ctrl.frames[-1] @ T_OE)[:3, :3]  # last row: upright
+    w = so3_log(R_upright.T @ R_tilted)  # the tilt as a rotation vector in the upright E
+    assert np.linalg.norm(w) == pytest.approx(np.deg2rad(10.0), abs=1e-9)
+    assert abs(w[axis]) == pytest.approx(np.linalg.norm(w), rel=1e-6)
