@@ -37,7 +37,8 @@ higher up for ``stall_s`` it ends as ``stalled``; or on ``timeout_s``.
 Trace (one entry per act call; filter values repeat between filter steps): the estimate
 ``est_x/y/z_mm`` (world), the weighted sample spread ``spread_x/y/z_mm``, ``path_index``,
 ``d_T_mm`` / ``d_R_deg``, ``blob_u/v_px`` (NaN when none), ``filter_ms``, ``n_eff`` and the
-measured contact force on the peg ``fx/fy/fz_N`` (world; the filter's tactile input).
+measured contact force on the peg ``fx/fy/fz_N`` (world; the filter's tactile input) and the
+rigid-contact estimate ``est_rigid_x/y/z_mm`` (StepReport.estimate_rigid; reported, not followed).
 """
 from __future__ import annotations
 
@@ -55,7 +56,7 @@ from percept.strict import ConfigError
 
 TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
               "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff", "vel_x_mm_s", "vel_y_mm_s",
-              "reinit", "fx_N", "fy_N", "fz_N")
+              "reinit", "fx_N", "fy_N", "fz_N", "est_rigid_x_mm", "est_rigid_y_mm", "est_rigid_z_mm")
 
 
 @dataclass
@@ -92,8 +93,7 @@ class DlrConfig:
     detector measures, :func:`percept.perception.blob.far_wall_point_H`, computed at the first
     detection from the told receptacle pose, the receptacle's CAD and the believed camera pose)
     or "origin" (the seed: the hole origin H). clear_blob, max_speed_mm_s (None: unbounded),
-    reinit_px (None: off), rigid_estimate: FilterParams.clear_blob / max_speed / reinit_px /
-    rigid_estimate (the estimate the path follows and the trace holds is the rigid-contact one).
+    reinit_px (None: off): FilterParams.clear_blob / max_speed / reinit_px.
     compliance_centre: "tip" (the translational stiffness acts at the held peg's tip, nominal
     grasp: ``Command.compliance_centre``, the seed's compliance centred on the peg) or "tcp" (our
     end-effector's default, 80 mm above the tip: a lateral wall force at the tip turns the peg).
@@ -142,7 +142,6 @@ class DlrConfig:
     clear_blob: bool = True
     max_speed_mm_s: float | None = 10.0
     reinit_px: float | None = 50.0
-    rigid_estimate: bool = True
     compliance_centre: str = "tip"
     peg_yaw_deg: float = 90.0
 
@@ -229,7 +228,7 @@ class DlrParticleFilterController:
                               likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band,
                               sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
                               max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
-                              reinit_px=c.reinit_px, rigid_estimate=c.rigid_estimate)
+                              reinit_px=c.reinit_px)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
@@ -288,6 +287,8 @@ class DlrParticleFilterController:
         rep = self.pf.step(obs.t, T_BO, wrench, uv)
         if wrench is not None:  # the measured contact force on the peg, world (N)
             self.last.update(zip(("fx_N", "fy_N", "fz_N"), (float(v) for v in T_BO[:3, :3] @ wrench[:3])))
+        self.last.update(zip(("est_rigid_x_mm", "est_rigid_y_mm", "est_rigid_z_mm"),
+                             (1e3 * float(v) for v in rep.estimate_rigid)))
         self.n_filter += 1
         est, spr = rep.estimate, rep.spread
         self.last.update(est_x_mm=1e3 * est[0], est_y_mm=1e3 * est[1], est_z_mm=1e3 * est[2],

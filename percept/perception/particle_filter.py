@@ -81,11 +81,6 @@ class FilterParams:
     reinit_px: when a clear blob (as above) lies farther than this from every sample's
     projection, the samples are drawn anew along its ray (z band as at the start, velocity the
     current weighted mean): sensor resetting, beyond the seed (None: off).
-    rigid_estimate: report the estimate of a rigid contact: the weighted mean minus the virtual
-    penetration that explains the measured contact force, ``R_BO f_O / stiffness`` (a flat-face
-    contact pressed with f sits f / k deep in the penalty model, so the mean hole lies that far
-    along the force: 20 N on the floor put it 0.8 mm too high). Beyond the seed; the samples
-    themselves are unchanged.
     """
 
     n_samples: int = 320
@@ -108,7 +103,6 @@ class FilterParams:
     clear_blob: bool = False
     max_speed: float | None = None
     reinit_px: float | None = None
-    rigid_estimate: bool = False
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -151,6 +145,12 @@ class StepReport:
     blob (``FilterParams.reinit_px``). n_occluded: samples whose visual likelihood was 1.
     n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
     n_eff: effective sample size before resampling. ms: wall time of the step.
+    estimate_rigid: (3,) the estimate of a rigid contact, beyond the seed: the weighted mean
+    minus the virtual penetration that explains the measured contact force, ``R_BO f_O / k`` (a
+    flat contact pressed with f sits f / k deep in the penalty model, so the mean hole lies that
+    far along the force: 18 N on the floor, 0.7 mm too high); = estimate without a wrench.
+    Reported only: followed by a path it would feed back (the set-point moves into the contact
+    by K_t / k of the force).
     """
 
     t: float
@@ -166,6 +166,7 @@ class StepReport:
     n_invalid: int
     ms: float
     reinitialised: bool = False
+    estimate_rigid: np.ndarray | None = None
 
 
 def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -379,13 +380,14 @@ class ParticleFilter:
         mean = w @ P
         var = w @ (P - mean) ** 2
         est = mean[0::2].copy()
-        if p.rigid_estimate and tactile_used and wrench_O is not None:
-            est -= np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3] / self.model.stiffness
+        rigid = est.copy()
+        if tactile_used and wrench_O is not None:
+            rigid -= np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3] / self.model.stiffness
         self.weights = w  # before resampling, for plots of the sample distribution
         idx = systematic_resample(w, self.rng)
         self.x = self.x[idx].copy()
         self.log_w = np.zeros(len(self.x))
-        return StepReport(t=self.t, estimate=est, velocity=mean[1::2].copy(),
+        return StepReport(t=self.t, estimate=est, estimate_rigid=rigid, velocity=mean[1::2].copy(),
                           spread=np.sqrt(var[0::2]), n_eff=float(1.0 / np.sum(w ** 2)),
                           visual_used=visual_used, tactile_used=tactile_used, blob_lost=blob_lost,
                           n_occluded=n_occ, n_bridge=n_bridge, n_invalid=n_invalid,

@@ -337,21 +337,19 @@ def test_feature_point_shifts_the_projection_the_blob_is_compared_with(pf_part, 
 
 
 def test_rigid_estimate_removes_the_virtual_penetration_of_the_measured_force(pf_part):
-    """rigid_estimate: the reported estimate is the weighted mean minus R_BO f_O / k (the depth a
-    flat contact pressed with f sits in the penalty model); the samples stay where they are."""
+    """StepReport.estimate_rigid: the weighted mean minus R_BO f_O / k (the depth a flat contact
+    pressed with f sits in the penalty model); the estimate and the samples stay where they are."""
     hole = HOLE0 + [0.0, 0.0, 0.07]
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # peg turned 90 deg about z
     T_BO = np.eye(4)
     T_BO[:3, :3] = R
     T_BO[:3, 3] = hole + [0.0, 0.0, 0.05]
     f_O = np.array([2.0, 0.0, 20.0, 0.0, 0.0, 0.0])
-    est = {}
-    for rigid in (False, True):
-        pf = ParticleFilter.for_part(pf_part, None, FilterParams(n_samples=8, likelihood="tactile", l_max=0,
-                                                                 sigma_pp=(0.0, 0.0, 0.0), rigid_estimate=rigid),
-                                     seed=0)
-        pf.initialise(np.array([hole] * 8))
-        est[rigid] = pf.step(0.2, T_BO, f_O).estimate
-        assert np.allclose(pf.positions, hole)
-    assert np.allclose(est[False], hole)
-    assert np.allclose(est[True], hole - R @ f_O[:3] / 25000.0)  # 0.8 mm down, 0.08 mm along -y
+    pf = ParticleFilter.for_part(pf_part, None, FilterParams(n_samples=8, likelihood="tactile", l_max=0,
+                                                             sigma_pp=(0.0, 0.0, 0.0)), seed=0)
+    pf.initialise(np.array([hole] * 8))
+    rep = pf.step(0.2, T_BO, f_O)
+    assert np.allclose(pf.positions, hole) and np.allclose(rep.estimate, hole)
+    assert np.allclose(rep.estimate_rigid, hole - R @ f_O[:3] / 25000.0)  # 0.8 mm down, 0.08 mm along -y
+    rep = pf.step(0.4, T_BO, None)  # no wrench: nothing to remove
+    assert np.allclose(rep.estimate_rigid, rep.estimate)
