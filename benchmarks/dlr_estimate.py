@@ -8,7 +8,8 @@ table origin, ``z_H_mm`` above the table top: 70 mm for the DLR blocks) and, for
 ``moving`` perturbation, the moving_receptacle defaults (still for 1 s, then 2 mm/s along +x
 for at most 100 mm). Prints one JSON object per (task, perturbation): episodes, successes,
 and the final estimate error (Euclidean, mm) min / max / mean, also of its lateral (xy) and
-z parts, over all episodes and over the successful ones; and the median filter step time (ms)
+z parts, over all episodes and over the successful ones, of the weighted mean and (``rigid_*``,
+when the trace has ``est_rigid_*``) of the rigid-contact estimate; and the median filter step time (ms)
 once the peg is past the fifth path frame (near or in contact; wall time of the eval machine).
 """
 from __future__ import annotations
@@ -38,9 +39,11 @@ def main() -> None:
         if r["controller"] != a.controller or "est_x_mm" not in r.get("trace", {}):
             continue
         tr = r["trace"]
+        truth = true_hole_mm(r["sim_time_s"], r["perturbation"] == "moving", a.z_H_mm)
         est = np.array([tr["est_x_mm"][-1], tr["est_y_mm"][-1], tr["est_z_mm"][-1]])
-        err = est - true_hole_mm(r["sim_time_s"], r["perturbation"] == "moving", a.z_H_mm)
-        rows[(r["task"], r["perturbation"])].append((bool(r["success"]), err))
+        # the rigid-contact estimate (weighted mean minus the virtual penetration f / k), if traced
+        rig = np.array([tr[f"est_rigid_{a}_mm"][-1] for a in "xyz"]) if "est_rigid_x_mm" in tr else np.full(3, np.nan)
+        rows[(r["task"], r["perturbation"])].append((bool(r["success"]), est - truth, rig - truth))
         # filter step times once the peg is on the path past its first frames (in or near contact)
         ms = np.array(tr["filter_ms"])[np.nan_to_num(np.array(tr["path_index"]), nan=-1) >= 5]
         times[(r["task"], r["perturbation"])].extend(ms[::4].tolist())  # one per filter step
@@ -54,8 +57,10 @@ def main() -> None:
             n, lat = np.linalg.norm(e, axis=1), np.linalg.norm(e[:, :2], axis=1)
             return {"n": len(e), "min": float(n.min()), "max": float(n.max()), "mean": float(n.mean()),
                     "lateral_mean": float(lat.mean()), "z_mean": float(e[:, 2].mean())}
-        out[f"{task}/{pert}"] = {"episodes": len(v), "successes": sum(s for s, _ in v),
-                                 "all": stats([e for _, e in v]), "successful": stats([e for s, e in v if s]),
+        out[f"{task}/{pert}"] = {"episodes": len(v), "successes": sum(s for s, _, _ in v),
+                                 "all": stats([e for _, e, _ in v]), "successful": stats([e for s, e, _ in v if s]),
+                                 "rigid_all": stats([e for _, _, e in v]),
+                                 "rigid_successful": stats([e for s, _, e in v if s]),
                                  "filter_ms_median_on_path": float(np.median(times[(task, pert)])) if times[(task, pert)] else None}
     print(json.dumps(out, indent=1))
 
