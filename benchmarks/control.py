@@ -11,7 +11,9 @@ controller's own calls (CPU, the networks on ``threads`` torch threads):
 * servo iterations (median) and how many episodes converged under the thresholds;
 * the true bottleneck error when the insertion starts (ground truth, for this metric only):
   position (mm) and angle (deg) of the end-effector against the true bottleneck pose,
-  median over episodes; and the success count.
+  median over episodes; ``bottleneck_planned_err_*``: the same for the pose the final move
+  starts from (EA-CTFVS: the end-effector after ``descend=taught``'s turn about the net's
+  pivot, the seated target lifted by the bottleneck height); and the success count.
 
 For the hybrid visual servoing controllers (``hybrid_vs``, ``pbvs``, ``hybrid_vs_threshold``,
 seed 002) the entry comes from ``benchmarks/hybrid_vs.py`` on their own task ``ring_hvs``
@@ -67,7 +69,7 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
                     "failure": f"setup: {type(exc).__name__}: {exc}"}
         ctrl.reset(obs)
         ms: dict[str, list[float]] = {}
-        bn_err, failure, seen = None, None, set()
+        bn_err, bn_plan, failure, seen = None, None, None, set()
         for _ in range(int(60 * env.cfg.control_hz)):
             phase_before = getattr(ctrl, "phase", "")
             n_vision = sum(len(v) for v in ctrl.trace().values())
@@ -89,11 +91,16 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
                 goal = env.receptacle_pose() @ bottleneck_pose(env.part, h, 0.0)
                 d, a = pose_error(env.info().T_BE, goal)  # the true end-effector pose
                 bn_err = (1e3 * d, float(np.rad2deg(a)))
+                if getattr(ctrl, "T_seated", None) is not None:  # the pose the final move starts from
+                    T_plan = ctrl.T_seated.copy()
+                    T_plan[:3, 3] += h * np.asarray(ctrl.up, float)
+                    d, a = pose_error(T_plan, goal)
+                    bn_plan = (1e3 * d, float(np.rad2deg(a)))
             if act.done:
                 break
             obs = env.step(act.command)
         info = env.info()
-        return {"ms": ms, "bottleneck_err": bn_err, "iterations": getattr(ctrl, "iteration", None),
+        return {"ms": ms, "bottleneck_err": bn_err, "bottleneck_planned_err": bn_plan, "iterations": getattr(ctrl, "iteration", None),
                 "converged": bool(getattr(ctrl, "converged", False)), "success": bool(info.seated), "failure": failure}
     finally:
         env.close()
@@ -178,6 +185,7 @@ def main() -> None:
             for k, v in r["ms"].items():
                 ms.setdefault(k, []).extend(v)
         errs = np.array([r["bottleneck_err"] for r in runs if r["bottleneck_err"] is not None]).reshape(-1, 2)
+        plan = np.array([r.get("bottleneck_planned_err") for r in runs if r.get("bottleneck_planned_err") is not None]).reshape(-1, 2)
         its = [r["iterations"] for r in runs if r["iterations"] is not None]
         out[c] = {"episodes": len(runs), "successes": sum(r["success"] for r in runs),
                   "failures": [r["failure"] for r in runs if r["failure"]],
@@ -186,7 +194,9 @@ def main() -> None:
                   "servo_iterations_median": float(np.median(its)) if its else None,
                   "converged": sum(r["converged"] for r in runs),
                   "bottleneck_err_mm_median": round(float(np.median(errs[:, 0])), 3) if len(errs) else None,
-                  "bottleneck_err_deg_median": round(float(np.median(errs[:, 1])), 3) if len(errs) else None}
+                  "bottleneck_err_deg_median": round(float(np.median(errs[:, 1])), 3) if len(errs) else None,
+                  "bottleneck_planned_err_mm_median": round(float(np.median(plan[:, 0])), 3) if len(plan) else None,
+                  "bottleneck_planned_err_deg_median": round(float(np.median(plan[:, 1])), 3) if len(plan) else None}
         print(f"{c}: {json.dumps(out[c])}", flush=True)
     print(json.dumps(out))
 
