@@ -54,6 +54,9 @@ class IcpController(EaCtfvsController):
         self.k, self.cfg, self.part = knowledge, cfg, knowledge.part
         self.bn = load_bottleneck(cfg.bottleneck, self.part.name)
         self.refiner = None
+        # no Siamese net here: the taught turn (descend="taught") pivots about the receptacle
+        # where the bottleneck puts it, the bottleneck height below the tool
+        self.pivot_E = np.array([0.0, 0.0, -self.bn.height])
         if cfg.init == "keypoints":
             from percept.perception.learned import BoxKeypointDetector, BoxRefiner
 

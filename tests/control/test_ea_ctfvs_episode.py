@@ -26,12 +26,12 @@ def _files(tmp_path):
     return det_p, si_p, save_bottleneck(tmp_path / "bn.npz", bn)
 
 
-def _job(controller_params, task="dsub_a1", perturb="none"):
+def _job(controller_params, task="dsub_a1", perturb="none", controller="ea_ctfvs"):
     from percept.eval.catalog import Catalog
     from percept.eval.runner import EpisodeJob, episode_seed
 
     cat = Catalog()
-    ctrl = cat.controller("ea_ctfvs", {**cat.raw("controller", "ea_ctfvs"), "params": controller_params})
+    ctrl = cat.controller(controller, {**cat.raw("controller", controller), "params": controller_params})
     return EpisodeJob(task=cat.task(task), controller=ctrl, perturb=cat.perturb(perturb), episode=0,
                       seed=episode_seed(0, task, 0), fingerprint="test")
 
@@ -45,6 +45,19 @@ def test_no_detection_fails_the_episode_with_its_reason(tmp_path):
     assert rec["success"] is False
     assert rec["failure"].startswith("controller raised: ReceptacleNotDetected") and "dsub_a1" in rec["failure"]
     assert rec["control_steps"] <= 2
+
+
+def test_icp_episode_runs_to_its_insertion_without_raising(tmp_path):
+    """The ICP baseline registers, moves open loop and starts the insertion (its taught turn
+    needs a pivot although it has no Siamese net); whether it seats is not the point here."""
+    from percept.eval.runner import run_episode
+
+    det, si, bn = _files(tmp_path)
+    rec = run_episode(_job({"detector": str(det), "siamese": str(si), "bottleneck": str(bn), "icp_iterations": 5,
+                            "template_n": 200}, controller="icp"))
+    assert not (rec["failure"] or "").startswith("controller raised"), rec["failure"]
+    phases = [p for _, p in rec["phases"]]
+    assert "approach" in phases or "descend" in phases, phases
 
 
 @pytest.mark.slow
