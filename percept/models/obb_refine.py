@@ -242,19 +242,22 @@ def decode_refinement(outputs: dict, A: torch.Tensor, cfg: ObbRefineConfig) -> d
 
 
 @torch.no_grad()
-def apply_refinement(model: ObbRefineNet, image: torch.Tensor, detections: list[Detection]) -> list[Detection]:
-    """Refine first-stage detections of one (3, H, W) image (their corners in its pixels):
-    class from the crop, polarity, corners and keypoints; the score is kept, and so is the
-    visibility (turned with the box where the polarity says so)."""
+def apply_refinement(model: ObbRefineNet, image: torch.Tensor, detections: list[Detection],
+                     scale: float = 1.0) -> list[Detection]:
+    """Refine first-stage detections on one (3, H, W) image: class from the crop, polarity,
+    corners and keypoints; the score is kept, and so is the visibility (turned with the box
+    where the polarity says so). scale: the detections' points are pixels of an image of the
+    same optics ``scale`` times smaller (2 for the detector's 2 x 2 bin); the refined points
+    come back in those same pixels."""
     if not detections:
         return []
     cfg = model.config
-    corners = torch.as_tensor(np.stack([d.corners for d in detections]), dtype=torch.float32)
+    corners = torch.as_tensor(np.stack([d.corners for d in detections]) * scale, dtype=torch.float32)
     A = crop_transform(corners, cfg)
     out = decode_refinement(model(crop_images(image, A, cfg.crop_size)), A, cfg)
     res = []
     for i, d in enumerate(detections):
         vis = d.visibility[VIS_TURN] if bool(out["turned"][i]) else d.visibility
-        res.append(Detection(int(out["class_id"][i]), d.score, out["corners"][i].numpy().astype(np.float64),
-                             out["keypoints"][i].numpy().astype(np.float64), np.asarray(vis, np.int64)))
+        res.append(Detection(int(out["class_id"][i]), d.score, out["corners"][i].numpy().astype(np.float64) / scale,
+                             out["keypoints"][i].numpy().astype(np.float64) / scale, np.asarray(vis, np.int64)))
     return res

@@ -182,10 +182,8 @@ class BoxRefiner(_Predictor):
         s = np.array([W / w, H / h], np.float64)
         if abs(s[0] - s[1]) > 1e-9:
             raise ValueError(f"detection_size {h}x{w} is not a scaled {H}x{W} frame (different aspect)")
-        scaled = [Detection(d.class_id, d.score, d.corners * s, d.keypoints * s, d.visibility) for d in detections]
         use_threads(self.threads)
-        out = apply_refinement(self.model, x, scaled)
-        return [Detection(d.class_id, d.score, d.corners / s, d.keypoints / s, d.visibility) for d in out]
+        return apply_refinement(self.model, x, detections, scale=float(s[0]))
 
 
 @dataclass

@@ -123,17 +123,11 @@ def det_records(model, outputs: dict, batch: dict, scale: tuple[float, float] = 
 
 def refined(refine, dets: list, frames: torch.Tensor, size: tuple[int, int]) -> list:
     """Per image, the detections (pixels of a (h, w) = ``size`` image) refined on its frame
-    (3, H, W) of ``frames`` and mapped back to the (h, w) pixels (as BoxRefiner does)."""
-    from percept.models.obb_keypoint import Detection
+    (3, H, W) of ``frames``, back in the (h, w) pixels (as BoxRefiner does)."""
     from percept.models.obb_refine import apply_refinement
 
     k = frames.shape[-1] / size[-1]
-    out = []
-    for b, det in enumerate(dets):
-        up = [Detection(d.class_id, d.score, d.corners * k, d.keypoints * k, d.visibility) for d in det]
-        out.append([Detection(d.class_id, d.score, d.corners / k, d.keypoints / k, d.visibility)
-                    for d in apply_refinement(refine, frames[b].cpu(), up)])
-    return out
+    return [apply_refinement(refine, frames[b].cpu(), det, scale=k) for b, det in enumerate(dets)]
 
 
 def summarise_det(r: dict) -> dict:
