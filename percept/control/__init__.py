@@ -11,7 +11,7 @@ from percept.control.base import (
     make_controller,
     register_controller,
 )
-from percept.control import direct, dlr, ea_ctfvs, ea_ctfvs_icp, hybrid_vs, insert_one, oracle, pbvs  # noqa: F401  (registration)
+from percept.control import direct, dlr, ea_ctfvs, ea_ctfvs_fixed, ea_ctfvs_icp, hybrid_vs, insert_one, oracle, pbvs  # noqa: F401  (registration)
 
 __all__ = ["Action", "Controller", "ScriptConfig", "TaskKnowledge", "controller_class", "controller_names",
            "make_controller", "register_controller"]

@@ -51,10 +51,11 @@ import numpy as np
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
+from percept.control.ea_ctfvs_fixed import DESCENDS, fixed_move, turn_axis_about  # noqa: F401 (re-export)
 from percept.control.ea_ctfvs_polarity import box_aligned_ncc, image_rotation
 from percept.control.motion import step_toward
 from percept.geometry.se3 import interpolate_pose, inv_pose, make_pose, pose_error
-from percept.geometry.so3 import rot_z, so3_exp
+from percept.geometry.so3 import rot_z
 from percept.sim.observation import Command, Observation
 
 
@@ -69,21 +70,6 @@ def detector_class(detector, part: str) -> int:
     if part not in classes:
         raise ValueError(f"{detector.path}: trained on classes {classes}, not on part {part!r}")
     return classes.index(part)
-
-
-def turn_axis_about(T_BE: np.ndarray, axis: np.ndarray, pivot_E: np.ndarray) -> np.ndarray:
-    """T_BE turned by the smallest rotation that takes its z axis onto the unit world ``axis``,
-    about the point ``pivot_E`` (m, in E): that point stays where it is in the world."""
-    z = T_BE[:3, 2]
-    c = float(np.clip(z @ axis, -1.0, 1.0))
-    w = np.cross(z, axis)
-    s = float(np.linalg.norm(w))
-    R = np.eye(3) if s < 1e-12 else so3_exp(w / s * np.arctan2(s, c))
-    p = T_BE[:3, :3] @ pivot_E + T_BE[:3, 3]
-    out = T_BE.copy()
-    out[:3, :3] = R @ T_BE[:3, :3]
-    out[:3, 3] = p + R @ (T_BE[:3, 3] - p)
-    return out
 
 
 def select_box(detections: list, class_id: int, any_class: bool):
@@ -184,8 +170,8 @@ class EaCtfvsConfig(ScriptConfig):
             raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
         if self.yaw_source not in ("image", "box"):
             raise ValueError(f"yaw_source must be 'image' or 'box', got {self.yaw_source!r}")
-        if self.descend not in ("taught", "tool", "world"):
-            raise ValueError(f"descend must be 'taught', 'tool' or 'world', got {self.descend!r}")
+        if self.descend not in DESCENDS:
+            raise ValueError(f"descend must be one of {DESCENDS}, got {self.descend!r}")
 
 
 @register_controller("ea_ctfvs")
@@ -376,15 +362,7 @@ class EaCtfvsController:
         return self._hold("yaw")
 
     def _start_insert(self, obs: Observation) -> Action:
-        T = obs.T_BE.copy()
-        if self.cfg.descend == "taught":
-            up = self.bn.T_BE[:3, 2] / np.linalg.norm(self.bn.T_BE[:3, 2])
-            T = turn_axis_about(T, up, self.pivot_E)
-        else:
-            up = T[:3, 2].copy() if self.cfg.descend == "tool" else np.array([0.0, 0.0, 1.0])
-        self.T_seated = T
-        self.T_seated[:3, 3] -= self.bn.height * up  # the predefined move: straight down by the bottleneck height
-        self.up = up
+        self.T_seated, self.up = fixed_move(obs.T_BE, self.bn.height, self.cfg.descend, self.bn.T_BE, self.pivot_E)
         self.script.reset(obs)
         self.phase = "insert"
         return self._insert(obs)

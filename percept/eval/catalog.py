@@ -334,6 +334,13 @@ def merge_selectors(*sels: Mapping, where: str = "") -> dict:
             if k not in _SELECT_KEYS:
                 raise ConfigError(f"table {where!r}: selector key {k!r} must be one of {list(_SELECT_KEYS)}, label "
                                   "or episodes")
+            if k == "perturb" and k in out and out[k] != v:
+                # a row's and a column's perturbations compose (a grid such as EA-CTFVS's Table 1)
+                if isinstance(out[k], list) or isinstance(v, list) or "*" in str(out[k]) + str(v):
+                    raise ConfigError(f"table {where!r}: perturb set to both {out[k]!r} and {v!r}; only single "
+                                      "names compose (row first: a+b)")
+                out[k] = f"{out[k]}+{v}"
+                continue
             if k in out and out[k] != v:
                 raise ConfigError(f"table {where!r}: {k} set to both {out[k]!r} and {v!r}")
             out[k] = copy.deepcopy(v)

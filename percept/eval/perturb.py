@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from percept.geometry.se3 import make_pose
-from percept.geometry.so3 import rot_y
+from percept.geometry.so3 import mat_to_euler_xyz, rot_y, so3_exp
 from percept.strict import ConfigError, from_dict
 from percept.util.registry import Registry
 
@@ -144,6 +144,55 @@ class AlignmentError:
         off[2] += self.lift_mm * 1e-3
         off[3] += float(yaw)
         env["start_offset"] = [float(v) for v in off]
+
+
+@EFFECTS.register("bottleneck_start")
+@dataclass
+class BottleneckStart:
+    """EA-CTFVS's Table 1 start (the tolerance of its predefined move): the hand holds the
+    part, nominally grasped, at the true bottleneck (the seated pose lifted ``height_mm`` along
+    the receptacle's z; ``start_height``), with the end-effector origin shifted ``shift_mm``
+    in a direction drawn uniformly in E's x-y plane (the plane across the tool axis, which is
+    the hole axis there). The bottleneck error along the axis is left out: the move presses
+    on to the stop, so it does not decide the outcome."""
+
+    height_mm: float = 120.0
+    shift_mm: float = 0.0
+
+    def configure(self, env: dict, rng: np.random.Generator) -> None:
+        if self.height_mm < 0 or self.shift_mm < 0:
+            raise ConfigError(f"bottleneck_start: height_mm and shift_mm must be >= 0, got {self.height_mm}, {self.shift_mm}")
+        env["start_height"] = self.height_mm * 1e-3
+        phi = rng.uniform(-np.pi, np.pi)
+        d = self.shift_mm * 1e-3
+        off = [float(v) for v in env.get("start_offset_E", (0.0,) * 6)]
+        off[0] += d * float(np.cos(phi))
+        off[1] += d * float(np.sin(phi))
+        env["start_offset_E"] = off
+
+
+@EFFECTS.register("start_tilt")
+@dataclass
+class StartTilt:
+    """The in-hand start pose turned by ``deg`` about an axis drawn uniformly on the sphere
+    through the end-effector's origin (roll, pitch and yaw together; with
+    ``bottleneck_start``, EA-CTFVS's Table 1 rotation offsets). Composed into
+    ``start_offset_E``'s rotation, which must be zero before it (a sum of Euler angles is not
+    a composition of rotations)."""
+
+    deg: float = 0.0
+
+    def configure(self, env: dict, rng: np.random.Generator) -> None:
+        if self.deg < 0:
+            raise ConfigError(f"start_tilt: deg must be >= 0, got {self.deg}")
+        off = [float(v) for v in env.get("start_offset_E", (0.0,) * 6)]
+        if any(off[3:]):
+            raise ConfigError("start_tilt: start_offset_E already has a rotation; compose the tilts into one effect")
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        R = so3_exp(np.deg2rad(self.deg) * axis)
+        off[3:] = [float(v) for v in mat_to_euler_xyz(R)]
+        env["start_offset_E"] = off
 
 
 @EFFECTS.register("distractors")

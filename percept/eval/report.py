@@ -140,12 +140,13 @@ def render_seed_table(table: TableSpec, records: list[dict],
                 matched += recs
             ours = PENDING if all(p == PENDING for p in parts) else "/".join(parts)
             ref = reference_label(matched, effects)
+            counts = {} if table.split else {"k": sum(bool(r["success"]) for r in matched), "n": len(matched)}
             if ref:
                 refs.add(ref)
                 ours = f"{ours} ({ref})"
             line += [paper, ours]
             entries.append({"row": labels, "column": col.get("label", ""), "paper": paper, "ours": ours,
-                            "reference": ref})
+                            "reference": ref, **counts})
         body.append(line)
     text = f"**{table.title}**" + (f" ({table.source})" if table.source else "") + "\n\n" + markdown_table(header, body)
     if refs:
@@ -224,11 +225,48 @@ def _trace_row(name: str) -> int:
     return 1 if "depth" in name else 0
 
 
-def plot_traces(records: list[dict], cells: list[dict], out_dir: Path) -> list[Path]:
-    """One figure per cell: successes (left) and failures (right), lateral errors (top) and
-    depths (bottom) in mm vs control iteration, median and interquartile band over episodes.
-    The harness's ground truth (``true_*`` traces, solid) is drawn beside what the controller
-    believed (its own traces, dashed); every trace name keeps one colour in all panels."""
+#: Trace figures drawn per report (one per cell, in cell order; a grid suite has hundreds).
+MAX_TRACE_PLOTS = 24
+
+
+def plot_table_map(title: str, entries: list[dict], path: Path) -> Path | None:
+    """A seed table as a heat map: our success rate per row x column, each square labelled
+    k/n and, where the paper has an entry, the paper's beneath. None when the entries carry
+    no counts (split tables, or a metric other than success) or have no episodes."""
+    if not entries or any("n" not in e for e in entries) or not any(e["n"] for e in entries):
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(dict.fromkeys(" ".join(x for x in e["row"] if x) for e in entries))
+    cols = list(dict.fromkeys(e["column"] for e in entries))
+    rate = np.full((len(rows), len(cols)), np.nan)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.85 * len(cols), 1.0 + 0.55 * len(rows)))
+    for e in entries:
+        i, j = rows.index(" ".join(x for x in e["row"] if x)), cols.index(e["column"])
+        if e["n"]:
+            rate[i, j] = e["k"] / e["n"]
+            paper = "" if e["paper"] in ("—", "-", "") else f"\n({e['paper']})"
+            ax.text(j, i, f"{e['k']}/{e['n']}{paper}", ha="center", va="center", fontsize=7)
+    im = ax.imshow(rate, cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    ax.set_xticks(range(len(cols)), cols, fontsize=7, rotation=45, ha="right")
+    ax.set_yticks(range(len(rows)), rows, fontsize=7)
+    fig.colorbar(im, ax=ax, label="success rate (ours)")
+    ax.set_title(title if len(title) < 90 else title[:87] + "...", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_traces(records: list[dict], cells: list[dict], out_dir: Path, limit: int = MAX_TRACE_PLOTS) -> list[Path]:
+    """One figure per cell, for the first ``limit`` cells with traces: successes (left) and
+    failures (right), lateral errors (top) and depths (bottom) in mm vs control iteration,
+    median and interquartile band over episodes. The harness's ground truth (``true_*``
+    traces, solid) is drawn beside what the controller believed (its own traces, dashed);
+    every trace name keeps one colour in all panels."""
     names = sorted({k for r in records for k, v in r.get("trace", {}).items() if v})
     if not names:
         return []
@@ -240,6 +278,8 @@ def plot_traces(records: list[dict], cells: list[dict], out_dir: Path) -> list[P
     color = dict(zip(names, colors(len(names))))
     paths = []
     for c in cells:
+        if len(paths) >= limit:
+            break
         recs = [r for r in records if r["fingerprint"] == c["fingerprint"] and r.get("trace")]
         if not recs:
             continue
@@ -321,8 +361,15 @@ def write_report(out_dir: str | Path, suite_name: str, cells: list[dict], record
     sp = plot_success(cells, plots / "success.png")
     if sp:
         lines += [f"![success per cell](plots/{sp.name})", ""]
-    for p in plot_traces(records, cells, plots):
+    for i, (t, r) in enumerate(zip(tables, rendered)):
+        mp = plot_table_map(t.title, r["entries"], plots / f"table{i}.png")
+        if mp:
+            lines += [f"![{t.title}](plots/{mp.name})", ""]
+    traced = plot_traces(records, cells, plots)
+    for p in traced:
         lines += [f"![{p.stem}](plots/{p.name})", ""]
+    if len(traced) == MAX_TRACE_PLOTS and len(cells) > MAX_TRACE_PLOTS:
+        lines += [f"(Trace plots of the first {MAX_TRACE_PLOTS} cells only; the traces of all are in results.jsonl.)", ""]
     vids = sorted({r["video"] for r in records if r.get("video")})
     if vids:
         lines += ["## Videos", ""] + [f"- [{Path(v).name}]({os.path.relpath(v, out)})" for v in vids] + [""]
@@ -334,5 +381,5 @@ def write_report(out_dir: str | Path, suite_name: str, cells: list[dict], record
     return "\n".join(printed), rendered
 
 
-__all__ = ["cell_table", "failure_lines", "pivot_table", "reference_label", "render_seed_table", "summarize_cell",
+__all__ = ["cell_table", "failure_lines", "pivot_table", "plot_table_map", "reference_label", "render_seed_table", "summarize_cell",
            "write_report"]

@@ -138,6 +138,9 @@ class TableSpec:
     ``a/b`` as in EA-CTFVS Table 2). ``metric``: ``count`` (k/n), ``rate`` (0.00-1.00) or
     ``median_sim_s`` (seconds over successful episodes). ``published``: the paper's entries,
     one list per row, aligned with ``columns``. ``row_header``: titles of the label columns.
+    A ``perturb`` named by both the row and the column (or split) is their composition, row
+    first (``a+b``): a grid of two effects, such as EA-CTFVS's Table 1 (tilt x shift); any other
+    key set twice must agree.
     """
 
     title: str

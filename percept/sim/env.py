@@ -17,6 +17,7 @@ import numpy as np
 
 from percept.geometry.se3 import inv_pose, make_pose, random_pose_perturbation
 from percept.geometry.so3 import euler_xyz_to_mat, mat_to_quat, quat_to_mat, rot_y, rot_z
+from percept.sim.parts.poses import bottleneck_pose
 from percept.sim.observation import CameraCalib, CameraImage, Command, Info, Observation
 from percept.sim.success import is_seated, penetration_limit, seat_errors
 from percept.sim.randomize import Appearance, randomize_appearance
@@ -89,7 +90,11 @@ class EnvConfig:
     (Insert-One's two tracking cameras); None: each camera's own independent error.
     table_pose: (x, y, yaw) (m, m, rad) where the object stands upright on the table at
     reset when ``scene.object_start`` is "table" (Insert-One's start: the robot has to find
-    and grasp it; the end-effector waits open, 0.3 m above the table origin)."""
+    and grasp it; the end-effector waits open, 0.3 m above the table origin).
+    start_height: if set (m), the in-hand start is the seated pose lifted this much along the
+    receptacle's z (:func:`percept.sim.parts.poses.bottleneck_pose`, EA-CTFVS's bottleneck) in
+    place of ``approach_height`` above the opening; ``start_offset`` / ``start_offset_E`` apply
+    after it as usual (the tolerance map of EA-CTFVS's Table 1 starts there)."""
 
     scene: SceneConfig = field(default_factory=SceneConfig)
     control_hz: float = 20.0
@@ -109,10 +114,13 @@ class EnvConfig:
     start_offset_E: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     table_pose: tuple[float, float, float] = (0.15, -0.10, 0.0)
     calib_rig: str | None = None
+    start_height: float | None = None
 
     def __post_init__(self) -> None:
         if self.control_hz <= 0 or self.chunk_steps < 1:
             raise ValueError("control_hz must be > 0 and chunk_steps >= 1")
+        if self.start_height is not None and self.start_height < 0:
+            raise ValueError(f"start_height must be >= 0 m (or None), got {self.start_height}")
         for cam, mode in self.obs_cameras.items():
             if mode not in ("rgb", "depth", "rgbd"):
                 raise ValueError(f"obs_cameras[{cam!r}] must be 'rgb', 'depth' or 'rgbd', got {mode!r}")
@@ -193,7 +201,10 @@ class InsertionEnv:
         grasp = self.part.grasp
         if cfg.scene.object_start == "in_hand":
             dx, dy, dz, dyaw = cfg.start_offset
-            T_BE = self.pre_insertion_pose(T_BH_nominal)
+            if cfg.start_height is None:
+                T_BE = self.pre_insertion_pose(T_BH_nominal)
+            else:
+                T_BE = T_BH_nominal @ bottleneck_pose(self.part, cfg.start_height, 0.0)
             # Yaw about the hole's vertical axis, then translate (world frame).
             axis = make_pose(t=T_BH_nominal[:3, 3])
             T_BE = make_pose(t=[dx, dy, dz]) @ axis @ make_pose(rot_z(dyaw)) @ inv_pose(axis) @ T_BE
