@@ -13,7 +13,10 @@ controller's own calls (CPU, the networks on ``threads`` torch threads):
   position (mm) and angle (deg) of the end-effector against the true bottleneck pose,
   median over episodes; ``bottleneck_planned_err_*``: the same for the pose the final move
   starts from (EA-CTFVS: the end-effector after ``descend=taught``'s turn about the net's
-  pivot, the seated target lifted by the bottleneck height); and the success count.
+  pivot, the seated target lifted by the bottleneck height), also split about the true hole
+  axis into lateral and axial mm, tilt and yaw deg (``bottleneck_planned_lateral_mm`` ...: the
+  move presses on along the axis, so the axial part does not decide the insertion); and the
+  success count.
 
 For the hybrid visual servoing controllers (``hybrid_vs``, ``pbvs``, ``hybrid_vs_threshold``,
 seed 002) the entry comes from ``benchmarks/hybrid_vs.py`` on their own task ``ring_hvs``
@@ -41,11 +44,25 @@ import json
 import time
 
 import numpy as np
+import yaml
 
 import percept  # noqa: F401  (MUJOCO_GL)
 
 
-def run(controller: str, task: str, perturb: str, episode: int) -> dict:
+def _split_error(T: np.ndarray, goal: np.ndarray) -> tuple[float, float, float, float]:
+    """(lateral mm, |axial| mm, tilt deg, |yaw| deg) of pose T against goal, about goal's z
+    (the hole axis at the bottleneck): the move presses on along the axis, so the axial part
+    does not decide the insertion, the lateral part and the yaw do."""
+    delta = T[:3, 3] - goal[:3, 3]
+    z = goal[:3, 2]
+    axial = float(delta @ z)
+    R = goal[:3, :3].T @ T[:3, :3]
+    tilt = float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
+    yaw = float(np.degrees(np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1])))
+    return 1e3 * float(np.linalg.norm(delta - axial * z)), 1e3 * abs(axial), tilt, abs(yaw)
+
+
+def run(controller: str, task: str, perturb: str, episode: int, params: dict | None = None) -> dict:
     from percept.control import TaskKnowledge, make_controller
     from percept.eval.catalog import Catalog
     from percept.eval.perturb import apply_effects
@@ -55,6 +72,7 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
 
     cat = Catalog()
     spec, t_spec, p_spec = cat.controller(controller), cat.task(task), cat.perturb(perturb)
+    spec.params = {**spec.params, **(params or {})}
     seed = episode_seed(0, task, episode)
     env_dict, hooks = apply_effects(p_spec.effects, deep_merge(t_spec.env, spec.env), np.random.default_rng([seed, 1]))
     env = _make_env(env_dict)
@@ -95,7 +113,7 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
                     T_plan = ctrl.T_seated.copy()
                     T_plan[:3, 3] += h * np.asarray(ctrl.up, float)
                     d, a = pose_error(T_plan, goal)
-                    bn_plan = (1e3 * d, float(np.rad2deg(a)))
+                    bn_plan = (1e3 * d, float(np.rad2deg(a)), *_split_error(T_plan, goal))
             if act.done:
                 break
             obs = env.step(act.command)
@@ -169,8 +187,16 @@ def main() -> None:
     ap.add_argument("--tasks", nargs="+", default=["dsub_a1", "dsub_a2", "dsub_a3"])
     ap.add_argument("--perturb", default="alignment_15cm+distractors")
     ap.add_argument("--episodes", type=int, default=2)
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="controller params over the config file's (YAML values), e.g. --set align_refine=0")
     a = ap.parse_args()
-    out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes}
+    overrides = {}
+    for kv in a.set:
+        if "=" not in kv:
+            raise SystemExit(f"--set takes KEY=VALUE, got {kv!r}")
+        k, v = kv.split("=", 1)
+        overrides[k] = yaml.safe_load(v)
+    out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes, **({"set": overrides} if overrides else {})}
     for c in a.controllers:
         entry = {**{h: lambda c=c: hybrid_vs_entry(c, a.episodes) for h in HVS},
                  **{i: lambda c=c: insert_one_entry(c, a.episodes) for i in INSERT_ONE},
@@ -179,13 +205,13 @@ def main() -> None:
             out[c] = entry()
             print(f"{c}: {json.dumps(out[c])}", flush=True)
             continue
-        runs = [run(c, t, a.perturb, e) for t in a.tasks for e in range(a.episodes)]
+        runs = [run(c, t, a.perturb, e, overrides) for t in a.tasks for e in range(a.episodes)]
         ms: dict[str, list[float]] = {}
         for r in runs:
             for k, v in r["ms"].items():
                 ms.setdefault(k, []).extend(v)
         errs = np.array([r["bottleneck_err"] for r in runs if r["bottleneck_err"] is not None]).reshape(-1, 2)
-        plan = np.array([r.get("bottleneck_planned_err") for r in runs if r.get("bottleneck_planned_err") is not None]).reshape(-1, 2)
+        plan = np.array([r.get("bottleneck_planned_err") for r in runs if r.get("bottleneck_planned_err") is not None]).reshape(-1, 6)
         its = [r["iterations"] for r in runs if r["iterations"] is not None]
         out[c] = {"episodes": len(runs), "successes": sum(r["success"] for r in runs),
                   "failures": [r["failure"] for r in runs if r["failure"]],
@@ -196,7 +222,10 @@ def main() -> None:
                   "bottleneck_err_mm_median": round(float(np.median(errs[:, 0])), 3) if len(errs) else None,
                   "bottleneck_err_deg_median": round(float(np.median(errs[:, 1])), 3) if len(errs) else None,
                   "bottleneck_planned_err_mm_median": round(float(np.median(plan[:, 0])), 3) if len(plan) else None,
-                  "bottleneck_planned_err_deg_median": round(float(np.median(plan[:, 1])), 3) if len(plan) else None}
+                  "bottleneck_planned_err_deg_median": round(float(np.median(plan[:, 1])), 3) if len(plan) else None,
+                  **{f"bottleneck_planned_{k}_median": round(float(np.median(plan[:, i])), 3) if len(plan) else None
+                     for i, k in enumerate(("lateral_mm", "axial_mm", "tilt_deg", "yaw_deg"), start=2)},
+                  "bottleneck_planned_lateral_mm_max": round(float(np.max(plan[:, 2])), 3) if len(plan) else None}
         print(f"{c}: {json.dumps(out[c])}", flush=True)
     print(json.dumps(out))
 

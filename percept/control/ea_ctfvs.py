@@ -48,9 +48,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
+from percept.control.base import Action, ScriptedInsertion, TaskKnowledge, register_controller
+from percept.control.ea_ctfvs_align import box_shift_E, ecc_turn_deg
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
+from percept.control.ea_ctfvs_config import EaCtfvsConfig
 from percept.control.ea_ctfvs_fixed import DESCENDS, fixed_move, turn_axis_about  # noqa: F401 (re-export)
 from percept.control.ea_ctfvs_polarity import box_aligned_ncc, image_rotation
 from percept.control.motion import step_toward
@@ -85,93 +87,6 @@ def _edge_angle(corners: np.ndarray) -> float:
     """Image angle (rad, atan2(dv, du)) of a box's corner0 -> corner1 edge."""
     d = np.asarray(corners[1], float) - np.asarray(corners[0], float)
     return float(np.arctan2(d[1], d[0]))
-
-
-@dataclass
-class EaCtfvsConfig(ScriptConfig):
-    """bottleneck: the bottleneck file (``.npz``, one entry per part; hashed into the cell
-    fingerprint, as are both checkpoints). detector, siamese: checkpoint files. camera: the
-    hand camera's name in the Observation. refiner: an ``obb_refine`` checkpoint, the
-    detector's second stage on the full 640 x 480 frame (class, polarity, corners again;
-    :class:`~percept.perception.learned.BoxRefiner`; "" = none). coarse: run the coarse stage (False:
-    ``end_to_end``). score_threshold: detector score to accept a box. detect_attempts: frames
-    tried before giving up. t_threshold (m), r_threshold_deg: Algorithm 2's stop test on the
-    predicted offset. max_iterations: servo moves at most. gain: fraction of each predicted
-    offset applied (the seed: 1). settle_s: wait after a set-point is reached before the next
-    image (s); settle_tol: the measured pose must also be within this (m) of the set-point.
-    v_servo, w_servo: speed limits of the coarse and servo moves (m/s, rad/s). threads: torch
-    threads of the networks (None: torch's default). polarity_check: after the coarse move,
-    test the detector's polarity once: "two_views" (:mod:`~percept.control.ea_ctfvs_polarity`:
-    look from the coarse pose and from it turned half a turn about the face normal, keep the
-    view whose box-aligned image matches the bottleneck image better); "turned_reference"
-    (compare one view with the bottleneck image as it is and turned by 180 deg,
-    :func:`~percept.control.ea_ctfvs_coarse.polarity_check`; on rendered views it has not told
-    a half-turned D-sub: dsub_a1 at 179 deg gave NCC 0.39 as it is, -0.09 turned); "off". descend: the axis of
-    the final move: "taught" (the default: turn about the net's pivot onto the taught
-    bottleneck's tool axis, then along it), "tool" (E's z axis as the servo left it) or
-    "world" (the seed's world z).
-    any_class: take the best-scoring box whatever class the detector names (True, the default)
-    or only boxes of the task's class (False, the seed's use). The task names its part, and the
-    class is the shipped detector's weakest output (60 % right on its test split; at the
-    bottleneck it calls dsub_a3 a dsub_a2 with score 0.60), so by default the class is not
-    used to select the box. max_step_mm, max_step_deg: from the third servo iteration on, a
-    predicted offset larger than this is taken for a glitch (a box on a distractor or on part
-    of the receptacle gives the net a mask it never saw) and only this much of it is applied
-    (the image from the same pose would only repeat it). Measured without it: single
-    predictions of 5-10 mm late in the loop, one of which moved dsub_a2 1.5 mm off before
-    inserting. yaw_refine: after the servo, at most this many yaw-only corrections (0: off;
-    our addition): the live image's rotation about the bottleneck box's centre that best
-    matches the bottleneck image (:func:`~percept.control.ea_ctfvs_polarity.image_rotation`)
-    is turned out about the Siamese pivot's z axis, until it is under 0.1 deg. The net's yaw
-    is no better than predicting zero near the bottleneck; a probe with true poses found the
-    image rotation 50-70 % of the true yaw, with the right sign. Off by default: with 3 steps
-    (dsub_a3 / dsub_a1 at 15 cm, 6 episodes each) dsub_a3 went from 2/6 to 3/6 and its
-    successes ended within 0.5 deg, but on dsub_a1 the search jumped between -2.7 and +3 deg
-    (still 6/6, ending 0.9-2.2 deg off in yaw). yaw_source: "image" (that rotation search) or
-    "box" (the live box's image angle against the stored box's; with the refiner's 0.4-0.7 deg
-    boxes). yaw_tol_deg: a measured angle under this ends the refinement (the box's noise is
-    about 0.5 deg; a jam needs more than 1.2 deg on dsub_a3)."""
-
-    checkpoint_params = ("bottleneck", "detector", "refiner", "siamese")
-
-    bottleneck: str = "demos/ea_ctfvs.npz"
-    detector: str = "checkpoints/obb_keypoint.pt"
-    refiner: str = ""
-    siamese: str = "checkpoints/siamese_ei.pt"
-    camera: str = "hand"
-    coarse: bool = True
-    score_threshold: float = 0.3
-    detect_attempts: int = 5
-    t_threshold: float = 2e-4
-    r_threshold_deg: float = 0.15
-    max_iterations: int = 15
-    gain: float = 1.0
-    settle_s: float = 0.25
-    settle_tol: float = 2e-4
-    v_servo: float = 0.1
-    w_servo: float = 1.0
-    threads: int | None = 1
-    polarity_check: str = "two_views"
-    descend: str = "taught"
-    any_class: bool = True
-    max_step_mm: float = 3.0
-    max_step_deg: float = 3.0
-    yaw_refine: int = 0
-    yaw_source: str = "image"
-    yaw_tol_deg: float = 0.1
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.max_iterations < 0 or self.detect_attempts < 1:
-            raise ValueError("max_iterations must be >= 0 and detect_attempts >= 1")
-        if not 0 < self.gain <= 1:
-            raise ValueError(f"gain must be in (0, 1], got {self.gain}")
-        if self.polarity_check not in ("two_views", "turned_reference", "off"):
-            raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
-        if self.yaw_source not in ("image", "box"):
-            raise ValueError(f"yaw_source must be 'image' or 'box', got {self.yaw_source!r}")
-        if self.descend not in DESCENDS:
-            raise ValueError(f"descend must be one of {DESCENDS}, got {self.descend!r}")
 
 
 @register_controller("ea_ctfvs")
@@ -248,11 +163,13 @@ class EaCtfvsController:
     def act(self, obs: Observation) -> Action:
         if self.phase == "detect":
             return self._coarse(obs)
-        if self.phase in ("coarse", "fine", "yaw"):
+        if self.phase in ("coarse", "fine", "yaw", "align"):
             if not self._move(obs):
                 return self._hold(self.phase)
             if self.phase == "yaw":
                 return self._yaw(obs)
+            if self.phase == "align":
+                return self._align(obs)
             self.phase = "fine"
             return self._fine(obs)
         return self._insert(obs)
@@ -304,6 +221,10 @@ class EaCtfvsController:
         self._trace["pred_r_deg"].append(r_deg)
         if (t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg) or self.iteration >= c.max_iterations:
             self.converged = t_mm < 1e3 * c.t_threshold and r_deg < c.r_threshold_deg
+            if c.align_refine > 0:  # onto the taught axis first, then look
+                self.phase, self.align_steps, self._reached_at = "align", 0, None
+                self.goal = turn_axis_about(obs.T_BE, self._taught_up(), self.pivot_E)
+                return self._hold("align")
             self.phase, self.yaw_steps = "yaw", 0
             return self._yaw(obs)
         f = c.gain * scale
@@ -360,6 +281,34 @@ class EaCtfvsController:
         self.goal = obs.T_BE @ Tp @ make_pose(rot_z(np.deg2rad(-angle))) @ inv_pose(Tp)
         self._reached_at = None
         return self._hold("yaw")
+
+    def _taught_up(self) -> np.ndarray:
+        return self.bn.T_BE[:3, 2] / np.linalg.norm(self.bn.T_BE[:3, 2])
+
+    def _align(self, obs: Observation) -> Action:
+        """One look of the final alignment (``align_refine``), or the insertion."""
+        if self.align_steps >= self.cfg.align_refine:
+            return self._start_insert(obs)
+        img = self._frame(obs)
+        corners = self._detect(img.rgb)
+        if corners is None or img.depth is None:
+            return self._start_insert(obs)
+        try:
+            d_E = box_shift_E(corners, self.bn.corners, img.depth, obs.calib[self.cfg.camera])
+        except CoarseFailure:
+            d_E = np.zeros(3)
+        turn = ecc_turn_deg(img.rgb, self.bn.rgb, self.bn.corners, img.depth) if self.cfg.align_turn == "ecc" else None
+        if turn is None:
+            turn = (np.rad2deg(_edge_angle(corners) - _edge_angle(self.bn.corners)) + 90.0) % 180.0 - 90.0
+        self._trace.setdefault("align_shift_mm", []).append(float(1e3 * np.linalg.norm(d_E)))
+        self._trace.setdefault("align_turn_deg", []).append(float(turn))
+        if 1e3 * np.linalg.norm(d_E) < self.cfg.align_tol_mm and abs(turn) < self.cfg.yaw_tol_deg:
+            return self._start_insert(obs)
+        self.align_steps += 1
+        Tp = make_pose(t=self.pivot_E)
+        self.goal = obs.T_BE @ make_pose(t=d_E) @ Tp @ make_pose(rot_z(np.deg2rad(-turn))) @ inv_pose(Tp)
+        self._reached_at = None
+        return self._hold("align")
 
     def _start_insert(self, obs: Observation) -> Action:
         self.T_seated, self.up = fixed_move(obs.T_BE, self.bn.height, self.cfg.descend, self.bn.T_BE, self.pivot_E)

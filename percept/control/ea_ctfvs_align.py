@@ -1,0 +1,86 @@
+"""EA-CTFVS final alignment from the refined box (our addition to seed 004's Algorithm 2).
+
+Once the Siamese servo has ended and the hand has turned onto the taught bottleneck's tool
+axis (so the live view differs from the stored bottleneck image by a shift across that axis
+and a turn about it, nothing else), one look measures both against the bottleneck image:
+
+- **shift** (:func:`box_shift_E`): the live box centre and the stored box centre are both
+  cast onto the face plane fitted to the live depth (:func:`keypoint_frame`), and their
+  difference, in E through the believed hand-eye rotation, is how far the receptacle sits
+  from where the bottleneck saw it; the hand moves by it (a point that appears displaced by
+  ``d`` in the camera is reached by moving the camera by ``d``). Only the believed rotation
+  of T_EC enters, and only to turn the correction, so a calibration error slows the loop but
+  does not bias its end.
+- **turn** (:func:`ecc_turn_deg`): the image rotation that maps the stored image onto the live
+  one over the receptacle (OpenCV's ECC, Euclidean motion), with the held plug's pixels (much
+  nearer than the receptacle in the live depth) masked out, since they stand still in both.
+
+Why: near the bottleneck the Siamese net's z and rotation outputs are no better than predicting
+zero and its lateral error is about 0.5 mm (``benchmarks/control.py``), while the refiner's box
+centre at 640 x 480 is about 0.1 mm across the box. Probe at the true bottleneck with known
+offsets of +-1 mm and +-1 deg (12 views of dsub_a1): box shift error 0.12 / 0.06 mm (E's x /
+y, median), ECC turn 0.13 deg, box-angle turn 0.26 deg; on dsub_a3 the held plug hides one end
+of the receptacle and the shift along the box's long side is 0.55 mm off (0.09 mm across).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from percept.control.ea_ctfvs_coarse import CoarseFailure, _rays, keypoint_frame
+from percept.sim.observation import CameraCalib
+
+
+def box_shift_E(live_corners: np.ndarray, ref_corners: np.ndarray, depth: np.ndarray, calib: CameraCalib,
+                axis_E: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+    """(3,) m in E: the move of the end-effector that brings the receptacle back to where the
+    bottleneck image saw it, across ``axis_E`` (its component along that axis removed).
+
+    live_corners, ref_corners: (4, 2) px of the live box and the stored bottleneck box, same
+    camera; depth: (H, W) m, the live depth. Raises CoarseFailure when no plane fits."""
+    kf = keypoint_frame(live_corners, depth, calib.K)
+    # the live frame's origin is the mean of its corners cast onto the face plane; the stored
+    # corners are cast onto the same plane, so the two centres are the same construction
+    P_ref = _plane_centre(ref_corners, kf.normal_C, kf.T_CK[:3, 3], calib)
+    d_E = calib.T_EC[:3, :3] @ (kf.T_CK[:3, 3] - P_ref)
+    a = np.asarray(axis_E, float) / np.linalg.norm(axis_E)
+    return d_E - (d_E @ a) * a
+
+
+def _plane_centre(corners: np.ndarray, n: np.ndarray, P0: np.ndarray, calib: CameraCalib) -> np.ndarray:
+    """(3,) m in C: the mean of the corners' rays cast onto the plane through P0 with normal n."""
+    rays = _rays(np.asarray(corners, float).reshape(4, 2), calib.K)
+    denom = rays @ n
+    if np.any(np.abs(denom) < 1e-6):
+        raise CoarseFailure("a stored corner's ray is parallel to the live face plane")
+    return (rays * (float(n @ P0) / denom)[:, None]).mean(0)
+
+
+def ecc_turn_deg(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndarray, depth: np.ndarray,
+                 grow: float = 1.4, near_m: float = 0.03, iterations: int = 100) -> float | None:
+    """The image rotation (deg, + = counter-clockwise in pixel axes u right / v down, as
+    :func:`numpy.arctan2` of (dv, du)) of the receptacle from the stored image ``ref_rgb`` to
+    ``live_rgb`` ((H, W, 3) uint8), over the stored box grown by ``grow`` about its centre,
+    leaving out the pixels nearer than the box's median live depth minus ``near_m`` (the held
+    plug). None when ECC does not converge."""
+    import cv2
+
+    grey = lambda im: cv2.cvtColor(np.ascontiguousarray(im[..., :3]), cv2.COLOR_RGB2GRAY).astype(np.float32)  # noqa: E731
+    c = np.asarray(ref_corners, float).reshape(4, 2)
+    centre = c.mean(0)
+    mask = np.zeros(depth.shape, np.uint8)
+    cv2.fillConvexPoly(mask, np.round(centre + grow * (c - centre)).astype(np.int32), 1)
+    inside = depth[mask > 0]
+    inside = inside[inside > 0]
+    if inside.size < 50:
+        return None
+    mask[(depth > 0) & (depth < float(np.median(inside)) - near_m)] = 0
+    warp = np.eye(2, 3, dtype=np.float32)
+    try:
+        _, warp = cv2.findTransformECC(grey(ref_rgb), grey(live_rgb), warp, cv2.MOTION_EUCLIDEAN,
+                                       (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, 1e-6), mask, 5)
+    except cv2.error:
+        return None
+    return float(np.rad2deg(np.arctan2(warp[1, 0], warp[0, 0])))
+
+
+__all__ = ["box_shift_E", "ecc_turn_deg"]

@@ -1,0 +1,121 @@
+"""EA-CTFVS's final alignment (our addition): the box shift in E, the ECC turn, and the look
+that applies both about the Siamese pivot."""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from percept.control.ea_ctfvs_align import box_shift_E, ecc_turn_deg
+from percept.control.ea_ctfvs_bottleneck import Bottleneck
+from percept.geometry.camera import Intrinsics
+from percept.geometry.se3 import make_pose
+from percept.geometry.so3 import rot_x, rot_z
+from percept.sim.observation import CameraCalib
+
+K = Intrinsics(fx=600.0, fy=600.0, cx=320.0, cy=240.0, width=640, height=480)
+Z = 0.22  # the receptacle face, m in front of the camera (the bottleneck's distance)
+
+
+def _project(P: np.ndarray) -> np.ndarray:
+    return np.stack([K.fx * P[:, 0] / P[:, 2] + K.cx, K.fy * P[:, 1] / P[:, 2] + K.cy], 1)
+
+
+def _face(shift_C=(0.0, 0.0)) -> np.ndarray:
+    """(4, 2) px of a 40 x 12 mm face at depth Z, shifted in the plane (m)."""
+    x, y = 0.020, 0.006
+    P = np.array([[-x, -y, Z], [x, -y, Z], [x, y, Z], [-x, y, Z]]) + [shift_C[0], shift_C[1], 0.0]
+    return _project(P)
+
+
+@pytest.mark.parametrize("R_EC", [np.eye(3), rot_z(0.7) @ rot_x(0.2)])
+def test_box_shift_is_the_receptacles_displacement_in_E_across_the_axis(R_EC):
+    depth = np.full((480, 640), Z, np.float32)
+    calib = CameraCalib(K=K, mount="hand", T_EC=make_pose(R_EC, [0.06, 0.0, 0.0]))
+    d = box_shift_E(_face((0.0004, -0.0003)), _face(), depth, calib, axis_E=np.array([0.0, 0.0, 1.0]))
+    want = R_EC @ np.array([0.0004, -0.0003, 0.0])
+    want[2] = 0.0
+    np.testing.assert_allclose(d, want, atol=2e-6)  # the camera must move by what the receptacle moved
+    np.testing.assert_allclose(box_shift_E(_face(), _face(), depth, calib), 0.0, atol=1e-9)
+
+
+def _scene(deg: float) -> np.ndarray:
+    """A D-sub-like face (flange, trapezoid pocket, two rows of pins) drawn at 4x with
+    anti-aliasing and area-downsampled to 640 x 480, turned by ``deg`` about the face's centre
+    (+ = atan2(dv, du) grows): the geometry is drawn turned, not the image resampled."""
+    import cv2
+
+    S, centre = 4, _face().mean(0)
+    img = np.full((480 * S, 640 * S, 3), 90, np.uint8)
+    a = np.deg2rad(deg)
+    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+    def poly(pts, col):
+        p = (np.asarray(pts, float)) @ R.T + centre
+        cv2.fillPoly(img, [np.round(p * S).astype(np.int32)], col, lineType=cv2.LINE_AA)
+
+    poly([[-75, -25], [75, -25], [75, 25], [-75, 25]], (200, 200, 210))
+    poly([[-60, -12], [60, -12], [54, 12], [-54, 12]], (40, 40, 45))
+    for k in range(-4, 5):
+        for r in (-5, 5):
+            q = np.array([k * 12 + (3 if r > 0 else 0), r])
+            poly(q + np.array([[-2, -2], [2, -2], [2, 2], [-2, 2]]), (230, 190, 80))
+    return cv2.resize(img, (640, 480), interpolation=cv2.INTER_AREA)
+
+
+@pytest.mark.parametrize("deg", [-0.8, 0.15, 0.3, 1.0])
+def test_ecc_turn_gives_the_receptacles_rotation_with_the_box_angle_sign(deg):
+    from percept.control.ea_ctfvs import _edge_angle
+
+    corners = _face()
+    centre = corners.mean(0)
+    a = np.deg2rad(deg)
+    live_corners = (corners - centre) @ np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]).T + centre
+    depth = np.full((480, 640), Z, np.float32)
+    turn = ecc_turn_deg(_scene(deg), _scene(0.0), corners, depth)
+    box = np.rad2deg(_edge_angle(live_corners) - _edge_angle(corners))
+    assert box == pytest.approx(deg, abs=1e-9)
+    assert turn == pytest.approx(deg, abs=0.08)  # measured: within 0.055 deg
+
+
+def test_ecc_turn_ignores_the_held_plug_that_stands_still_in_both_images():
+    ref, live = _scene(0.0), _scene(1.0)
+    corners = _face()
+    depth = np.full((480, 640), Z, np.float32)
+    plug = (slice(205, 275), slice(340, 420))  # near the camera over one end: the same pixels in both images
+    ref[plug] = live[plug] = 150
+    ref[plug][::6] = live[plug][::6] = 20
+    depth[plug] = 0.10
+    masked = ecc_turn_deg(live, ref, corners, depth)
+    assert masked == pytest.approx(1.0, abs=0.08)
+    naive = ecc_turn_deg(live, ref, corners, depth, near_m=1.0)  # the plug kept in pulls towards zero
+    assert naive is None or abs(naive - 1.0) > 2 * abs(masked - 1.0)
+
+
+def test_an_align_look_shifts_and_turns_about_the_pivot_then_inserts(monkeypatch):
+    import percept.control.ea_ctfvs as E
+
+    shifts = iter([np.array([0.0005, -0.0002, 0.0]), np.array([0.00002, 0.0, 0.0])])
+    turns = iter([0.6, 0.02])
+    monkeypatch.setattr(E, "box_shift_E", lambda *a, **k: next(shifts))
+    monkeypatch.setattr(E, "ecc_turn_deg", lambda *a, **k: next(turns))
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg = E.EaCtfvsConfig(align_refine=3, yaw_tol_deg=0.1, align_tol_mm=0.1)
+    c.bn = Bottleneck("dsub_a1", np.zeros((4, 4, 3), np.uint8), np.zeros((4, 2)), np.eye(4), np.eye(4), 0.12, {})
+    c.pivot_E = np.array([0.0, 0.0, -0.136])
+    c._trace, c.setpoint, c.align_steps, c.phase = {}, np.eye(4), 0, "align"
+    started = []
+    c._start_insert = lambda obs: started.append(obs) or "insert"
+    c._frame = lambda obs: SimpleNamespace(rgb=np.zeros((4, 4, 3), np.uint8), depth=np.ones((4, 4)))
+    c._detect = lambda rgb: np.zeros((4, 2))
+    T = make_pose(rot_z(0.3), [0.4, 0.1, 0.3])
+    obs = SimpleNamespace(T_BE=T, t=0.0, calib={"hand": None})
+    c._align(obs)
+    assert not started and c.align_steps == 1
+    # the goal: shifted by d in E, then turned by -0.6 deg about the pivot's z axis
+    T1 = T @ make_pose(t=[0.0005, -0.0002, 0.0])
+    pivot_w = T1[:3, :3] @ c.pivot_E + T1[:3, 3]
+    np.testing.assert_allclose(c.goal[:3, :3] @ c.pivot_E + c.goal[:3, 3], pivot_w, atol=1e-12)
+    np.testing.assert_allclose(c.goal[:3, :3], T[:3, :3] @ rot_z(np.deg2rad(-0.6)), atol=1e-12)
+    assert c._align(obs) == "insert"
+    assert c._trace["align_turn_deg"] == [0.6, 0.02]
+    assert c._trace["align_shift_mm"] == pytest.approx([np.hypot(0.5, 0.2), 0.02])
