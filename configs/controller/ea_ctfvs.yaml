@@ -5,9 +5,10 @@ params:
   detector: checkpoints/obb_keypoint.pt
   refiner: checkpoints/obb_refine.pt   # the detector's second stage on the full frame (class, polarity, corners)
   polarity_check: "off"   # the refiner's polarity is trusted (two_views: the hand looks again half a turn round)
-  yaw_refine: 3           # after the servo, up to 3 yaw-only turns about the pivot by the box angle against the stored box's
-  yaw_source: box
-  yaw_tol_deg: 0.5        # the box angle's noise; dsub_a3 jams beyond 1.2 deg
+  align_refine: 5         # after the servo: onto the taught axis, then up to 5 looks correcting the shift (refined box) and the turn (ECC)
+  align_turn: ecc
+  align_tol_mm: 0.1
+  yaw_tol_deg: 0.1        # ends the looks with the shift (ECC's turn: 0.06 deg median at the bottleneck)
   siamese: checkpoints/siamese_ei.pt
 env:
   obs_cameras: {hand: rgbd}

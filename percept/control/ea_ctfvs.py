@@ -294,7 +294,8 @@ class EaCtfvsController:
         if corners is None or img.depth is None:
             return self._start_insert(obs)
         try:
-            d_E = box_shift_E(corners, self.bn.corners, img.depth, obs.calib[self.cfg.camera])
+            d_E = box_shift_E(corners, self.bn.corners, img.depth, obs.calib[self.cfg.camera],
+                              ref_origin_E=inv_pose(self.bn.T_KE)[:3, 3])
         except CoarseFailure:
             d_E = np.zeros(3)
         turn = ecc_turn_deg(img.rgb, self.bn.rgb, self.bn.corners, img.depth) if self.cfg.align_turn == "ecc" else None

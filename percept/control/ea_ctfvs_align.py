@@ -10,7 +10,9 @@ and a turn about it, nothing else), one look measures both against the bottlenec
   from where the bottleneck saw it; the hand moves by it (a point that appears displaced by
   ``d`` in the camera is reached by moving the camera by ``d``). Only the believed rotation
   of T_EC enters, and only to turn the correction, so a calibration error slows the loop but
-  does not bias its end.
+  does not bias its end. Along the axis, the face plane's distance against the stored
+  keypoint frame's (through the believed T_EC; the press does not need it, the alignment
+  figure does).
 - **turn** (:func:`ecc_turn_deg`): the image rotation that maps the stored image onto the live
   one over the receptacle (OpenCV's ECC, Euclidean motion), with the held plug's pixels (much
   nearer than the receptacle in the live depth) masked out, since they stand still in both.
@@ -31,9 +33,11 @@ from percept.sim.observation import CameraCalib
 
 
 def box_shift_E(live_corners: np.ndarray, ref_corners: np.ndarray, depth: np.ndarray, calib: CameraCalib,
-                axis_E: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+                axis_E: np.ndarray = np.array([0.0, 0.0, 1.0]), ref_origin_E: np.ndarray | None = None) -> np.ndarray:
     """(3,) m in E: the move of the end-effector that brings the receptacle back to where the
-    bottleneck image saw it, across ``axis_E`` (its component along that axis removed).
+    bottleneck image saw it, across ``axis_E``; along it, the live keypoint frame's origin in
+    E against ``ref_origin_E`` (the stored one, ``inv(T_KE)``'s translation; this part goes
+    through the believed T_EC in full, as the coarse stage does), or nothing when None.
 
     live_corners, ref_corners: (4, 2) px of the live box and the stored bottleneck box, same
     camera; depth: (H, W) m, the live depth. Raises CoarseFailure when no plane fits."""
@@ -43,7 +47,11 @@ def box_shift_E(live_corners: np.ndarray, ref_corners: np.ndarray, depth: np.nda
     P_ref = _plane_centre(ref_corners, kf.normal_C, kf.T_CK[:3, 3], calib)
     d_E = calib.T_EC[:3, :3] @ (kf.T_CK[:3, 3] - P_ref)
     a = np.asarray(axis_E, float) / np.linalg.norm(axis_E)
-    return d_E - (d_E @ a) * a
+    across = d_E - (d_E @ a) * a
+    if ref_origin_E is None:
+        return across
+    live_E = calib.T_EC[:3, :3] @ kf.T_CK[:3, 3] + calib.T_EC[:3, 3]
+    return across + float((live_E - np.asarray(ref_origin_E, float)) @ a) * a
 
 
 def _plane_centre(corners: np.ndarray, n: np.ndarray, P0: np.ndarray, calib: CameraCalib) -> np.ndarray:

@@ -36,6 +36,12 @@ def test_box_shift_is_the_receptacles_displacement_in_E_across_the_axis(R_EC):
     want[2] = 0.0
     np.testing.assert_allclose(d, want, atol=2e-6)  # the camera must move by what the receptacle moved
     np.testing.assert_allclose(box_shift_E(_face(), _face(), depth, calib), 0.0, atol=1e-9)
+    # along the axis: the live face 0.5 mm farther than the stored keypoint frame -> move 0.5 mm towards it
+    T_EC = calib.T_EC
+    stored_E = T_EC[:3, :3] @ np.array([0.0, 0.0, Z - 0.0005]) + T_EC[:3, 3]
+    axis = R_EC @ np.array([0.0, 0.0, 1.0])  # the optical axis, so the shift is all along it
+    d = box_shift_E(_face(), _face(), depth, calib, axis_E=axis, ref_origin_E=stored_E)
+    np.testing.assert_allclose(d, 0.0005 * axis, atol=2e-6)
 
 
 def _scene(deg: float) -> np.ndarray:
