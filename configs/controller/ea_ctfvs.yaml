@@ -8,7 +8,7 @@ params:
   align_refine: 5         # after the servo: onto the taught axis, then up to 5 looks correcting the shift (refined box) and the turn (ECC)
   align_turn: ecc
   align_tol_mm: 0.1
-  yaw_tol_deg: 0.1        # ends the looks with the shift (ECC's turn: 0.06 deg median at the bottleneck)
+  yaw_tol_deg: 0.05       # ends the looks with the shift (ECC turn: 0.06 deg median error at the bottleneck)
   siamese: checkpoints/siamese_ei.pt
 env:
   obs_cameras: {hand: rgbd}

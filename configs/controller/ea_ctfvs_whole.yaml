@@ -8,7 +8,7 @@ params:
   align_refine: 5         # the same final alignment as ea_ctfvs (refined box shift, ECC turn): only the net differs
   align_turn: ecc
   align_tol_mm: 0.1
-  yaw_tol_deg: 0.1
+  yaw_tol_deg: 0.05
   siamese: checkpoints/siamese_whole.pt
 env:
   obs_cameras: {hand: rgbd}

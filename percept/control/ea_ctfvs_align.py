@@ -64,12 +64,12 @@ def _plane_centre(corners: np.ndarray, n: np.ndarray, P0: np.ndarray, calib: Cam
 
 
 def ecc_turn_deg(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndarray, depth: np.ndarray,
-                 grow: float = 1.4, near_m: float = 0.03, iterations: int = 100) -> float | None:
+                 grow: float = 1.4, near_m: float = 0.03, iterations: int = 100, margin: int = 20) -> float | None:
     """The image rotation (deg, + = counter-clockwise in pixel axes u right / v down, as
     :func:`numpy.arctan2` of (dv, du)) of the receptacle from the stored image ``ref_rgb`` to
     ``live_rgb`` ((H, W, 3) uint8), over the stored box grown by ``grow`` about its centre,
     leaving out the pixels nearer than the box's median live depth minus ``near_m`` (the held
-    plug). None when ECC does not converge."""
+    plug), in the region's bounding window grown by ``margin`` px. None when ECC does not converge."""
     import cv2
 
     grey = lambda im: cv2.cvtColor(np.ascontiguousarray(im[..., :3]), cv2.COLOR_RGB2GRAY).astype(np.float32)  # noqa: E731
@@ -82,10 +82,17 @@ def ecc_turn_deg(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndar
     if inside.size < 50:
         return None
     mask[(depth > 0) & (depth < float(np.median(inside)) - near_m)] = 0
+    # ECC on the region's bounding window (a rotation is the same in any window's pixels): a
+    # tenth of the full frame's work
+    vs, us = np.nonzero(mask)
+    v0, v1 = max(int(vs.min()) - margin, 0), min(int(vs.max()) + margin + 1, mask.shape[0])
+    u0, u1 = max(int(us.min()) - margin, 0), min(int(us.max()) + margin + 1, mask.shape[1])
+    win = (slice(v0, v1), slice(u0, u1))
     warp = np.eye(2, 3, dtype=np.float32)
     try:
-        _, warp = cv2.findTransformECC(grey(ref_rgb), grey(live_rgb), warp, cv2.MOTION_EUCLIDEAN,
-                                       (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, 1e-6), mask, 5)
+        _, warp = cv2.findTransformECC(grey(ref_rgb[win]), grey(live_rgb[win]), warp, cv2.MOTION_EUCLIDEAN,
+                                       (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, 1e-6),
+                                       np.ascontiguousarray(mask[win]), 5)
     except cv2.error:
         return None
     return float(np.rad2deg(np.arctan2(warp[1, 0], warp[0, 0])))
