@@ -85,6 +85,8 @@ def ecc_turn_deg(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndar
     # ECC on the region's bounding window (a rotation is the same in any window's pixels): a
     # tenth of the full frame's work
     vs, us = np.nonzero(mask)
+    if vs.size < 50:  # the plug hides the receptacle
+        return None
     v0, v1 = max(int(vs.min()) - margin, 0), min(int(vs.max()) + margin + 1, mask.shape[0])
     u0, u1 = max(int(us.min()) - margin, 0), min(int(us.max()) + margin + 1, mask.shape[1])
     win = (slice(v0, v1), slice(u0, u1))

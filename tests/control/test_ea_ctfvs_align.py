@@ -95,6 +95,8 @@ def test_ecc_turn_ignores_the_held_plug_that_stands_still_in_both_images():
     assert masked == pytest.approx(1.0, abs=0.08)
     naive = ecc_turn_deg(live, ref, corners, depth, near_m=1.0)  # the plug kept in pulls towards zero
     assert naive is None or abs(naive - 1.0) > 2 * abs(masked - 1.0)
+    depth[:] = 0.0  # no depth returns over the receptacle: no turn, not a guess
+    assert ecc_turn_deg(live, ref, corners, depth) is None
 
 
 def test_an_align_look_shifts_and_turns_about_the_pivot_then_inserts(monkeypatch):
