@@ -3,6 +3,7 @@ description: >-
   demonstration (eq. 5, then eqs. 6-8 until e_c < eps), then the windmill impedance search with drop detection.
 params:
   demo: demos/insert_one.json   # python -m percept.eval.insert_one_demo task=<part> out=demos/insert_one.json
+  tracker: {depth_only_final: 2}   # the last 2 of 5 searches on depth alone: the region term's edges are biased ~1 px (README, Insert-One)
 env:
   obs_cameras: {front: rgbd, side: rgbd}   # the seed's two tracking cameras; front is the major one
   calib_rig: front                          # calibrated to each other: one T_BC error for both

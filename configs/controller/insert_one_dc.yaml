@@ -3,6 +3,7 @@ description: >-
   the same windmill impedance search.
 params:
   demo: demos/insert_one.json
+  tracker: {depth_only_final: 2}   # the last 2 of 5 searches on depth alone: the region term's edges are biased ~1 px (README, Insert-One)
 env:
   obs_cameras: {front: rgbd, side: rgbd}   # the seed's two tracking cameras; front is the major one
   calib_rig: front                          # calibrated to each other: one T_BC error for both

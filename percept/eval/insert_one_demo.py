@@ -32,6 +32,13 @@ from percept.geometry.se3 import inv_pose
 _KEYS = ("task", "out", "controller", "camera", "updates", "seed")
 
 
+def controller_tracker(controller: str = "insert_one") -> dict:
+    """The TrackerConfig overrides of ``controller`` (its ``params.tracker``, may be empty)."""
+    from percept.eval.catalog import Catalog
+
+    return dict((Catalog().raw("controller", controller).get("params") or {}).get("tracker") or {})
+
+
 def demo_env_dict(task: str, controller: str = "insert_one") -> dict:
     """The env config of the demonstration: the task's env with the controller's overrides,
     the in-hand start at the nominal pre-insertion pose, and no noise of any kind."""
@@ -46,10 +53,13 @@ def demo_env_dict(task: str, controller: str = "insert_one") -> dict:
     return env
 
 
-def record_demo(env_dict: dict, camera: str | None = None, updates: int = 10, seed: int = 0) -> Demo:
-    """Render the demonstration frame of ``env_dict`` and track it (see the module text)."""
+def record_demo(env_dict: dict, camera: str | None = None, updates: int = 10, seed: int = 0,
+                tracker: dict | None = None) -> Demo:
+    """Render the demonstration frame of ``env_dict`` and track it (see the module text).
+    ``tracker``: TrackerConfig overrides, the controller's own (``params.tracker``), so the
+    demo's T_CO_p carries the same estimator's bias as the episodes' T_CO."""
     from percept.eval.runner import _make_env
-    from percept.perception.tracker import Tracker, TrackerCamera
+    from percept.perception.tracker import Tracker, TrackerCamera, TrackerConfig
     from percept.control.insert_one import _view_model
     from percept.perception.hand_mask import hand_mask
 
@@ -62,7 +72,8 @@ def record_demo(env_dict: dict, camera: str | None = None, updates: int = 10, se
             raise ValueError(f"demo camera {cam!r} is not a rendered world camera (rendered world cameras: {world})")
         cal = obs.calib[cam]
         # Every world camera the controller tracks with (its major camera is ``cam``).
-        tracker = Tracker(_view_model(env.part), [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in world])
+        tracker = Tracker(_view_model(env.part), [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in world],
+                          TrackerConfig.from_dict(dict(tracker or {})))
         T_BO_true = env.object_pose()
         tracker.set_pose(T_BO_true)
         res = None
@@ -85,7 +96,8 @@ def main(argv: list[str] | None = None) -> Demo:
         raise SystemExit(f"usage: python -m percept.eval.insert_one_demo task=NAME out=FILE.json "
                          f"[controller=insert_one camera=NAME updates=10 seed=0]; unknown keys: {unknown}")
     env = demo_env_dict(args["task"], args.get("controller", "insert_one"))
-    demo = record_demo(env, args.get("camera"), int(args.get("updates", 10)), int(args.get("seed", 0)))
+    demo = record_demo(env, args.get("camera"), int(args.get("updates", 10)), int(args.get("seed", 0)),
+                       controller_tracker(args.get("controller", "insert_one")))
     save_demo(Path(args["out"]), demo)
     print(f"{demo.part}: camera {demo.camera}, clearance {1e3 * demo.clearance_m:.2f} mm, tracker score "
           f"{demo.score:.3f}, T_EO_p translation {np.round(1e3 * demo.T_EO_p[:3, 3], 2).tolist()} mm -> {args['out']}")

@@ -65,6 +65,13 @@ class TrackerConfig:
       same normalised units as the residuals); keeps steps small when a term is weak.
     lost_score: below this score (in [0, 1], see :meth:`Tracker.score`) the track is lost.
     min_correspondences: fewer valid residuals than this over all cameras: lost.
+    depth_only_final: the last this many correspondence searches of each refinement use the
+      depth term alone (where a camera has depth; 0 = the region term in every search, as
+      ICG). Our addition: the region term's edges are biased by up to a pixel or two where
+      the part's silhouette borders similar colours (the grey receptacle behind a grey
+      connector) or the fingers, about 1-2 mm at 320 px and 0.5 m; its wide basin steers
+      the early searches and the depth term alone places the final pose (README,
+      Insert-One, "T_EO noise").
     """
 
     corr_iterations: int = 5
@@ -88,6 +95,7 @@ class TrackerConfig:
     reg_rotation: float = 10.0
     lost_score: float = 0.3
     min_correspondences: int = 20
+    depth_only_final: int = 0
 
     def __post_init__(self) -> None:
         if not (self.use_depth or self.use_region):
@@ -100,6 +108,8 @@ class TrackerConfig:
                 raise ValueError(f"TrackerConfig.{key} needs at least one value, all > 0, got {v!r}")
         if self.robust not in ("huber", "tukey"):
             raise ValueError(f"TrackerConfig.robust must be 'huber' or 'tukey', got {self.robust!r}")
+        if self.depth_only_final < 0:
+            raise ValueError(f"TrackerConfig.depth_only_final must be >= 0, got {self.depth_only_final}")
         if self.region_samples < 4:
             raise ValueError(f"TrackerConfig.region_samples must be >= 4, got {self.region_samples}")
 
@@ -251,8 +261,11 @@ class Tracker:
                  region: bool) -> tuple[np.ndarray, int, int]:
         cfg = self.cfg
         n_d = n_r = 0
-        for it in range(cfg.corr_iterations if corr_iterations is None else corr_iterations):
-            corrs = [self._correspond(f, T, it, region) for f in frames]
+        n_it = cfg.corr_iterations if corr_iterations is None else corr_iterations
+        has_depth = cfg.use_depth and any(f.depth is not None for f in frames)
+        for it in range(n_it):
+            use_region = region and not (has_depth and it >= n_it - cfg.depth_only_final)
+            corrs = [self._correspond(f, T, it, use_region) for f in frames]
             for _ in range(cfg.opt_iterations):
                 H = np.diag([cfg.reg_translation] * 3 + [cfg.reg_rotation] * 3).astype(float)
                 g = np.zeros(6)
