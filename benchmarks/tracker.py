@@ -15,8 +15,10 @@ two fixed world cameras 0.3 m away (``percept.perception.tracker_testing``):
   and the measured end-effector pose, :mod:`percept.perception.hand_mask`), as the
   Insert-One controllers track.
 
-Each sequence runs with depth + region and with depth only, with both cameras and with
-the first alone. Frames are rendered once beforehand; only the tracker is timed: wall ms
+Each sequence runs with depth + region (ICG's schedule), with depth + region and the last
+two searches on depth alone (``depth_final``: ``TrackerConfig(depth_only_final=2)``, the
+Insert-One controllers' setting) and with depth only, with both cameras and with the first
+alone. Frames are rendered once beforehand; only the tracker is timed: wall ms
 and CPU ms (process time) per frame. Errors: translation (mm) and rotation (deg) of
 T_BO against the simulator's ground truth (``pose_error``), median and 90th percentile
 over the frames. Prints progress to stderr and one JSON object as the last line of stdout.
@@ -125,12 +127,13 @@ def main(argv: list[str] | None = None) -> dict:
         frames = render(env, poses, in_hand)
         cams_all = tracker_cameras(frames[0][0])
         for cams_name, cams in (("2cam", cams_all), ("1cam", cams_all[:1])):
-            for mode, cfg in (("depth+region", TrackerConfig()), ("depth", TrackerConfig(use_region=False))):
+            for mode, cfg in (("depth+region", TrackerConfig()), ("depth+region,depth_final", TrackerConfig(depth_only_final=2)),
+                              ("depth", TrackerConfig(use_region=False))):
                 key = f"{seq}/{cams_name}/{mode}"
                 print(f"[tracker] {key}", file=sys.stderr, flush=True)
                 result["runs"][key] = run(model, frames, cams, cfg, "init" if seq == "table" else "perturbed",
                                           np.random.default_rng(args.seed))
-                if in_hand and mode == "depth+region":  # the controllers' setting: the hand masked out
+                if in_hand and mode != "depth":  # the controllers' setting: the hand masked out
                     print(f"[tracker] {key}+self_filter", file=sys.stderr, flush=True)
                     result["runs"][key + "+self_filter"] = run(model, frames, cams, cfg, "perturbed",
                                                                np.random.default_rng(args.seed), self_filter=True)

@@ -272,3 +272,20 @@ def test_a_gear_seen_through_a_wrong_calibration_is_grasped_centred():
     rec = _table1_episode("spur_gear_shaft", effects, 1096856063)
     assert rec["success"], rec["failure"]
     assert rec["trace"]["grasp_shift_mm"][0] < 5.0  # held as demonstrated, give or take the centring
+
+
+@pytest.mark.slow
+def test_a_part_held_off_the_demonstrated_grasp_is_aligned_to_the_truth():
+    """Table II's T_EO cell, episode 4 (the part 12 mm / 7.4 deg off the demonstrated grasp):
+    with the region term in every tracker search the demo's T_CO_p and the episode's T_CO
+    carried different region biases and the part stood on the shroud with 1.3 deg of yaw; the
+    final searches on depth alone (``depth_only_final``, the controllers' config) align it to
+    well under 0.3 deg and it seats (~6 s)."""
+    from percept.eval.catalog import Catalog
+    from percept.eval.runner import EpisodeJob, episode_seed, run_episode
+
+    cat = Catalog()
+    rec = run_episode(EpisodeJob(cat.task("amp15"), cat.controller("insert_one"), cat.perturb("in_hand_noise"), 4,
+                                 episode_seed(0, "amp15", 4), "fp"))
+    assert rec["success"], rec["failure"]
+    assert abs(rec["yaw_err_deg"]) < 0.3, rec["yaw_err_deg"]

@@ -27,7 +27,7 @@ def _hexagon(r: float) -> sg.Polygon:
 def hex_task(tmp_path_factory):
     """(part dims, demo file) of the hexagonal peg and socket."""
     from percept.control.insert_one_align import save_demo
-    from percept.eval.insert_one_demo import demo_env_dict, record_demo
+    from percept.eval.insert_one_demo import controller_tracker, demo_env_dict, record_demo
     from percept.eval.runner import deep_merge
 
     d = tmp_path_factory.mktemp("hex")
@@ -40,7 +40,8 @@ def hex_task(tmp_path_factory):
     trimesh.boolean.difference([block, pocket], engine="manifold").export(d / "hex_socket.stl")
     dims = {"object_mesh": str(d / "hex_peg.obj"), "receptacle_mesh": str(d / "hex_socket.stl"),
             "mesh_scale": 0.001, "symmetry": 6}
-    demo = record_demo(deep_merge(demo_env_dict("user_mesh"), {"scene": {"part_dims": dims}}))
+    demo = record_demo(deep_merge(demo_env_dict("user_mesh"), {"scene": {"part_dims": dims}}),
+                       tracker=controller_tracker("insert_one"))
     save_demo(d / "demo.json", demo)
     return dims, demo, str(d / "demo.json")
 
