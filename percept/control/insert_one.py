@@ -50,6 +50,7 @@ import numpy as np
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
 from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose, nearest_equivalent
+from percept.control.insert_one_regrasp import PutDown, RegraspConfig, in_hand_depth
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import reached, step_toward
 from percept.geometry.se3 import inv_pose, pose_error
@@ -84,7 +85,9 @@ class InsertOneConfig:
     for a polarised part (symmetry 1) picked from the table, once lifted, decide between the
     tracked pose and its ``polarity.turn_rad`` twin by the depth where the two differ
     (:func:`~percept.perception.tracker_polarity.check_polarity`); eq. 5 then turns the
-    wrist as needed."""
+    wrist as needed. regrasp: our addition, off by default (``depth_m`` 0): a part
+    found (eq. 2, before eq. 5) sitting deeper between the fingers than demonstrated is put
+    down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`)."""
 
     checkpoint_params = ("demo",)
 
@@ -109,6 +112,7 @@ class InsertOneConfig:
     grasp_through_demo: bool = True
     polarity_check: bool = True
     polarity: PolarityConfig = field(default_factory=PolarityConfig)
+    regrasp: RegraspConfig = field(default_factory=RegraspConfig)
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
@@ -169,8 +173,11 @@ class InsertOneBase:
         self._reached_at: float | None = None
         self.search: ImpedanceSearch | None = None
         self.script: ScriptedInsertion | None = None
+        self.put_down: PutDown | None = None
+        self._regrasped = False
         on_table = self.cfg.start == "table" or (
             self.cfg.start == "auto" and obs.gripper_width > self.part.grasp.width + 0.005)
+        self._picked = on_table  # the part was picked from the table in this episode
         if on_table:
             self._reset_table(obs)
             return
@@ -255,13 +262,15 @@ class InsertOneBase:
         e_c = pose_dist(T_CO, self.demo.T_CO_p)
         self._trace["e_c"].append(e_c)
         self._trace["e_c_trans_mm"].append(1e3 * float(np.linalg.norm(T_CO[:3, 3] - self.demo.T_CO_p[:3, 3])))
+        if self._needs_regrasp(obs, T_CO):
+            return
         last = self.iteration >= (self.cfg.max_iterations if self.feedback else 1)
         if self.iteration > 0 and (e_c < self.cfg.eps or last):
             self._start_finish(obs)
             return
         if self.iteration == 0:  # eq. 5 (Direct Control's only move)
             self.reference = direct_target(self.T_BC, self.demo.T_CO_p, T_CO, obs.T_BE)
-            if "init_score" in self._trace:  # after a pick: eq. 2's in-hand pose, over a via pose
+            if self._picked:  # after a pick: eq. 2's in-hand pose, over a via pose
                 d, a = pose_error(inv_pose(inv_pose(self.T_BC) @ obs.T_BE) @ T_CO, self.demo.T_EO_p)
                 self._trace["grasp_shift_mm"] = [1e3 * d]
                 self._trace["grasp_shift_deg"] = [float(np.rad2deg(a))]
@@ -270,6 +279,46 @@ class InsertOneBase:
             self.reference = feedback_target(self.T_BC, self.demo.T_CO_p, T_CO, obs.T_BE, self.cfg.K_t, self.cfg.K_R)
         self.iteration += 1
         self._reached_at = None
+
+    def _needs_regrasp(self, obs: Observation, T_CO: np.ndarray) -> bool:
+        """At each alignment iteration until it has fired once: if the part sits more than
+        ``regrasp.depth_m`` deeper between the fingers than demonstrated, start putting it
+        down; the alignment then starts again from eq. 5 after the pick (trace
+        ``in_hand_depth_mm`` per check and ``regrasp`` 1 once it fired). Checked at every
+        iteration, not only before eq. 5: along its axis the held part is seen mostly by its
+        end faces, and three updates from the demonstrated grasp found 1.3 mm of a true 8.1 mm
+        (Table II, T_EO episode 11); it had converged by the next iteration. The in-hand pose
+        is eq. 2 with the hand placed in the camera by the robot's own motion since the demo,
+        so a wrong believed T_BC does not fake a depth."""
+        c = self.cfg.regrasp
+        if c.depth_m <= 0 or self._regrasped:
+            return False
+        T_EO = inv_pose(self.demo.predicted_T_CE(obs.T_BE)) @ T_CO
+        depth = in_hand_depth(T_EO, self.demo.T_EO_p)
+        self._trace.setdefault("in_hand_depth_mm", []).append(1e3 * depth)
+        if depth <= c.depth_m:
+            return False
+        self._regrasped, self.iteration = True, 0
+        self._trace["regrasp"] = [1.0]
+        R_up = self.demo.T_BE_p[:3, :3] @ self.demo.T_EO_p[:3, :3]
+        self.put_down = PutDown(c, self.setpoint, T_EO, R_up, self.part.grasp.width, self.k.dt)
+        self.phase = "put_down"
+        return True
+
+    def _step_put_down(self, obs: Observation) -> Action:
+        """One period of the put-down; once the hand is clear, the eq. 3 pick of the tracked part."""
+        self.held = self.put_down.held
+        self._track(obs)
+        cmd, done = self.put_down.step(obs)
+        self.setpoint = self.put_down.setpoint.copy()
+        if done:
+            T_BO = self.tracker.T_BO
+            if self.cfg.grasp_through_demo:
+                T_BO = self.demo.T_BC_demo() @ inv_pose(self.T_BC) @ T_BO
+            T_g = grasp_pose(T_BO, self.demo.T_EO_p, self.demo.T_BE_p[:3, :3], self.part.symmetry)
+            self.pick = TableGrasp(self.cfg.grasp, T_g, self.part.grasp.width, self.k.dt, self.setpoint)
+            self.held, self._picked, self.phase = False, True, "grasp"
+        return Action(cmd, self.put_down.phase, False)
 
     def _start_finish(self, obs: Observation) -> None:
         # The surface, as the TCP height at which the object would touch it: the demo held
@@ -286,6 +335,8 @@ class InsertOneBase:
             self._goal = shifted(self.setpoint, self.up, -(self.demo.clearance_m + self.part.insertion_depth))
 
     def act(self, obs: Observation) -> Action:
+        if self.phase == "put_down":
+            return self._step_put_down(obs)
         if self.phase == "grasp":
             self._track(obs)
             cmd, done = self.pick.step(obs)
@@ -293,7 +344,7 @@ class InsertOneBase:
             if not done:
                 return Action(cmd, self.pick.phase, False)
             self.setpoint = self.pick.setpoint.copy()
-            if self.cfg.polarity_check and self.part.symmetry == 1:
+            if self.cfg.polarity_check and self.part.symmetry == 1 and not self._regrasped:
                 self._check_polarity(obs)
             self.phase = "align"
             self._begin_iteration(obs)
@@ -311,7 +362,7 @@ class InsertOneBase:
                 self._reached_at = obs.t if self._reached_at is None else self._reached_at
                 if obs.t - self._reached_at >= self.cfg.settle_s:
                     self._begin_iteration(obs)
-            if self.phase == "align":
+            if self.phase in ("align", "put_down"):
                 return Action(Command(self.setpoint, 0.0), "align", False)
         if self.phase == "search":
             cmd, phase, done = self.search.step(obs)

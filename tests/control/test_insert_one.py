@@ -289,3 +289,23 @@ def test_a_part_held_off_the_demonstrated_grasp_is_aligned_to_the_truth():
                                  episode_seed(0, "amp15", 4), "fp"))
     assert rec["success"], rec["failure"]
     assert abs(rec["yaw_err_deg"]) < 0.3, rec["yaw_err_deg"]
+
+
+@pytest.mark.slow
+def test_a_part_held_too_deep_in_the_fingers_is_put_down_and_picked_again():
+    """Table II's T_EO cell, episode 11: the part sits 8.1 mm deeper between the fingers than
+    demonstrated; aligned to 0.05 mm / 0.07 deg it stopped 5.6 mm short with a pad on the
+    receptacle. With the regrasp (the controllers' config) it is set down on the table,
+    picked again by eq. 3 and seats (~15 s)."""
+    from percept.eval.catalog import Catalog
+    from percept.eval.runner import EpisodeJob, episode_seed, run_episode
+
+    cat = Catalog()
+    rec = run_episode(EpisodeJob(cat.task("amp15"), cat.controller("insert_one"), cat.perturb("in_hand_noise"), 11,
+                                 episode_seed(0, "amp15", 11), "fp"))
+    tr = rec["trace"]
+    assert tr["regrasp"] == [1.0] and max(tr["in_hand_depth_mm"]) > 6.0
+    phases = [p for _, p in rec["phases"]]
+    assert "put_down" in phases and "release" in phases and "descend_grasp" in phases
+    assert tr["grasp_shift_mm"][0] < 1.0  # held as demonstrated again
+    assert rec["success"], rec["failure"]
