@@ -39,7 +39,10 @@ Trace: ``e_c`` (eq. 4, rad + m) and ``e_c_trans_mm`` per alignment iteration (be
 start also ``init_score`` (the table initialisation's tracker score) and ``grasp_shift_mm`` /
 ``grasp_shift_deg`` (the eq. 2 in-hand pose after the lift against the demonstrated T_EO_p),
 and for a polarised part ``polarity_turned`` (1: the track was turned half a turn) and
-``polarity_error_mm`` (the kept and the turned hypothesis's summed depth errors).
+``polarity_error_mm`` (the kept and the turned hypothesis's summed depth errors); with the
+regrasp on, ``in_hand_depth_mm`` per check and ``regrasp`` (1 once the part was put down to
+be picked again, :mod:`percept.control.insert_one_regrasp`; phases ``carry``, ``put_down``,
+``release``, ``retreat``, then the table pick's).
 """
 from __future__ import annotations
 
