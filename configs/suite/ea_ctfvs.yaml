@@ -2,7 +2,9 @@ name: ea_ctfvs
 description: >-
   EA-CTFVS (seed 004) Tables 2, 4 and 5 on the D-sub plugs A1-A3 with 15 cm / 30 cm initial
   alignment error and distractors, 50 poses per group. KVOIS and P2HNet are published-only
-  rows; oracle and direct are our reference rows.
+  rows; oracle and direct are our reference rows; EA-CTFVS with M_whole (the whole-image net in
+  place of M_ei, everything else the same) is ours, the seed compares the two nets only offline
+  (its Table 3).
 episodes: 50
 pending: []
 tables:
@@ -24,6 +26,7 @@ tables:
       - {label: KVOIS}
       - {label: P2HNet}
       - {label: EA-CTFVS (ours), controller: ea_ctfvs}
+      - {label: EA-CTFVS with M_whole (ours), controller: ea_ctfvs_whole}
       - {label: Direct (reference), controller: direct}
       - {label: Oracle (reference), controller: oracle}
     published:
@@ -32,6 +35,7 @@ tables:
       - ["0.14/0.01", "0.14/0.00", "0.16/0.03", "0.12/0.00"]
       - ["0.85/0.82", "0.84/0.80", "0.90/0.88", "0.82/0.78"]
       - ["0.92/0.89", "0.90/0.88", "0.94/0.90", "0.92/0.88"]
+      - [null, null, null, null]
   - title: "EA-CTFVS Table 4: success rates of EA-CTFVS and the end-to-end baseline, 15 cm / 30 cm"
     source: seed 004, Table 4
     metric: rate
