@@ -89,6 +89,12 @@ def _edge_angle(corners: np.ndarray) -> float:
     return float(np.arctan2(d[1], d[0]))
 
 
+def _box_turn_deg(corners: np.ndarray, ref_corners: np.ndarray) -> float:
+    """The live box's image angle against the stored box's (deg, folded into [-90, 90): a box
+    and its half-turned self read the same)."""
+    return float((np.rad2deg(_edge_angle(corners) - _edge_angle(ref_corners)) + 90.0) % 180.0 - 90.0)
+
+
 @register_controller("ea_ctfvs")
 class EaCtfvsController:
     requires_oracle = False
@@ -270,17 +276,21 @@ class EaCtfvsController:
             corners = self._detect(rgb)
             if corners is None:
                 return self._start_insert(obs)
-            angle = (np.rad2deg(_edge_angle(corners) - _edge_angle(self.bn.corners)) + 90.0) % 180.0 - 90.0
+            angle = _box_turn_deg(corners, self.bn.corners)
         else:
             angle, _ = image_rotation(rgb, self.bn.rgb, self.bn.corners)
         self._trace.setdefault("yaw_image_deg", []).append(float(angle))
         if abs(angle) < self.cfg.yaw_tol_deg:
             return self._start_insert(obs)
         self.yaw_steps += 1
-        Tp = make_pose(t=self.pivot_E)
-        self.goal = obs.T_BE @ Tp @ make_pose(rot_z(np.deg2rad(-angle))) @ inv_pose(Tp)
+        self.goal = obs.T_BE @ self._turn_about_pivot(-angle)
         self._reached_at = None
         return self._hold("yaw")
+
+    def _turn_about_pivot(self, deg: float) -> np.ndarray:
+        """(4, 4) in E: a turn by ``deg`` about E's z axis through the Siamese pivot."""
+        Tp = make_pose(t=self.pivot_E)
+        return Tp @ make_pose(rot_z(np.deg2rad(deg))) @ inv_pose(Tp)
 
     def _taught_up(self) -> np.ndarray:
         return self.bn.T_BE[:3, 2] / np.linalg.norm(self.bn.T_BE[:3, 2])
@@ -300,14 +310,13 @@ class EaCtfvsController:
             d_E = np.zeros(3)
         turn = ecc_turn_deg(img.rgb, self.bn.rgb, self.bn.corners, img.depth) if self.cfg.align_turn == "ecc" else None
         if turn is None:
-            turn = (np.rad2deg(_edge_angle(corners) - _edge_angle(self.bn.corners)) + 90.0) % 180.0 - 90.0
+            turn = _box_turn_deg(corners, self.bn.corners)
         self._trace.setdefault("align_shift_mm", []).append(float(1e3 * np.linalg.norm(d_E)))
         self._trace.setdefault("align_turn_deg", []).append(float(turn))
         if 1e3 * np.linalg.norm(d_E) < self.cfg.align_tol_mm and abs(turn) < self.cfg.yaw_tol_deg:
             return self._start_insert(obs)
         self.align_steps += 1
-        Tp = make_pose(t=self.pivot_E)
-        self.goal = obs.T_BE @ make_pose(t=d_E) @ Tp @ make_pose(rot_z(np.deg2rad(-turn))) @ inv_pose(Tp)
+        self.goal = obs.T_BE @ make_pose(t=d_E) @ self._turn_about_pivot(-turn)
         self._reached_at = None
         return self._hold("align")
 
