@@ -50,7 +50,7 @@ from percept.control.base import Action, TaskKnowledge, register_controller
 from percept.control.motion import step_toward
 from percept.control.path import TILT_AND_ALIGN, AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
-from percept.geometry.so3 import rot_z
+from percept.geometry.so3 import rot_z, so3_exp
 from percept.sim.observation import Command, Observation
 from percept.strict import ConfigError
 
@@ -81,7 +81,11 @@ class DlrConfig:
     estimated floor); stall_s: at rest on the last segment this long but higher: ends as
     "stalled". release_lateral: while settling on the floor, the set-point's position across the
     hole axis follows the measured TCP (no lateral spring force, so no moment that keeps the peg
-    standing tilted on its edge; the rotational spring uprights it). release_in_hole_mm: on the
+    standing tilted on its edge; the rotational spring uprights it). release_tilt: while settling
+    on the floor, the set-point's tool axis follows the measured hand's too (no tilting spring
+    torque; its turn about the axis stays commanded), so the floor's push can stand flat a peg
+    that sits tilted in the fingers, as a compliant wrist would (our addition: a round peg in
+    the square hole stood 0.3-0.7 deg tilted on its edge, 0.2-0.4 mm short). release_in_hole_mm: on the
     last path segment, once the tip is this far below the estimated opening, the same lateral
     release holds for the rest of the descent (None: only on the floor): in the hole the walls
     fix the peg's lateral position, and our impedance is centred at the TCP, 80 mm above the
@@ -101,7 +105,9 @@ class DlrConfig:
     seated orientation times Rz; 90 deg keeps the round and square pairs seated by symmetry): at
     90 the path's tilt (about H's y) is about the hand's x axis, where the two pads resist with
     their normal forces, instead of about the finger axis, where only the pads' torsional
-    friction holds the peg (our addition)."""
+    friction holds the peg (our addition). friction_mu: the parts' assumed Coulomb friction in the
+    tactile likelihood (FilterParams.friction_mu; None: the seed's frictionless comparison);
+    sigma_force / sigma_normal: FilterParams' (N)."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -131,6 +137,7 @@ class DlrConfig:
     init_timeout_s: float = 2.0
     settle_s: float = 2.0
     release_lateral: bool = True
+    release_tilt: bool = False
     release_in_hole_mm: float | None = 5.0
     depth_tol_mm: float = 5.0
     stall_s: float = 5.0
@@ -144,6 +151,9 @@ class DlrConfig:
     reinit_px: float | None = 50.0
     compliance_centre: str = "tip"
     peg_yaw_deg: float = 90.0
+    friction_mu: float | None = None
+    sigma_force: float = 5.0
+    sigma_normal: float = 5.0
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -228,7 +238,8 @@ class DlrParticleFilterController:
                               likelihood=c.likelihood, miss_likelihood=c.miss_likelihood, clip_z_band=c.clip_z_band,
                               sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
                               max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
-                              reinit_px=c.reinit_px)
+                              reinit_px=c.reinit_px, friction_mu=c.friction_mu,
+                              sigma_force=c.sigma_force, sigma_normal=c.sigma_normal)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
@@ -330,6 +341,8 @@ class DlrParticleFilterController:
                 at_floor = self._tip_H(obs)[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
                 if at_floor and c.release_lateral:
                     self._release_lateral(obs)
+                if at_floor and c.release_tilt:
+                    self._release_tilt(obs)
                 if at_floor and still >= c.settle_s:
                     phase, done = "done", True
                 elif still >= c.stall_s:
@@ -348,6 +361,19 @@ class DlrParticleFilterController:
     def _tip_H(self, obs: Observation) -> np.ndarray:
         """(3,) the measured peg tip relative to the estimated hole origin, hole axes (m)."""
         return self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
+
+    def _release_tilt(self, obs: Observation) -> None:
+        """Zero the tilting spring torque: the set-point's tool axis = the measured hand's (the
+        smallest turn of the commanded orientation that does it, so the turn about the axis and
+        the position stay commanded): the floor's push on a peg that sits tilted in the fingers
+        can then stand it flat, as a compliant wrist would."""
+        z_cmd, z_meas = self.target[:3, 2], obs.T_BE[:3, 2]
+        axis = np.cross(z_cmd, z_meas)
+        s, c = float(np.linalg.norm(axis)), float(z_cmd @ z_meas)
+        if s < 1e-12:
+            return
+        self.target = self.target.copy()
+        self.target[:3, :3] = so3_exp(axis / s * np.arctan2(s, c)) @ self.target[:3, :3]
 
     def _release_lateral(self, obs: Observation) -> None:
         """Zero the lateral spring force: the set-point's position across the hole axis = the

@@ -62,12 +62,15 @@ class ContactResult:
 
     distance: (N,) contact distance d, m (> 0 = penetration). cls: (N,) int8 class of
     eq. 2. wrench: (N, 6) virtual force (N) and torque about O (Nm) on the peg, frame O;
-    None when not asked for.
+    None when not asked for. centroid: (N, 3) the penetration-weighted mean of the penetrating
+    shell points, frame O, m (where the contact acts: the lever of a friction force there);
+    zeros out of contact; None when the wrench was not asked for.
     """
 
     distance: np.ndarray
     cls: np.ndarray
     wrench: np.ndarray | None
+    centroid: np.ndarray | None = None
 
 
 class ContactModel:
@@ -87,6 +90,7 @@ class ContactModel:
         # torque lever of each point's unit force about O: s_j x n_j (P, 3)
         self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
         self._normals = shell.normals_in.astype(np.float32)
+        self._points = shell.points.astype(np.float32)
         self._lip = voxmap.lipschitz()
 
     @classmethod
@@ -156,14 +160,15 @@ class ContactModel:
         N = p_BH.shape[0]
         distance = np.full(N, -FAR)
         W = np.zeros((N, 6)) if wrench else None
+        C = np.zeros((N, 3)) if wrench else None
         qg, idx, cg = self._shell_in_grid(shell, T_BO, p_BH, R_BH)
         if not len(idx):
-            return ContactResult(distance, self.classify(distance), W)
+            return ContactResult(distance, self.classify(distance), W, C)
         vm = self.voxmap
-        nrm, lev = self._normals[idx], self._lever[idx]
+        nrm, lev, pts = self._normals[idx], self._lever[idx], self._points[idx]
         if prune:
             perm, s0, r, order = self._bounds(qg, cg)
-            qg, nrm, lev = qg[perm], nrm[perm], lev[perm]
+            qg, nrm, lev, pts = qg[perm], nrm[perm], lev[perm], pts[perm]
             # points 0..n_keep[i]-1 can penetrate candidate order[i] (s0 - L r < 0)
             n_keep = np.searchsorted(s0, self._lip * r[order] + 1e-6, side="left")
         else:
@@ -191,7 +196,9 @@ class ContactModel:
                 scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
                 W[ids, :3] = (pen @ nrm[:m]) * scale[:, None]
                 W[ids, 3:] = (pen @ lev[:m]) * scale[:, None]
-        return ContactResult(distance, self.classify(distance), W)
+                tot = pen.sum(axis=1)
+                C[ids] = (pen @ pts[:m]) / np.maximum(tot, np.float32(1e-12))[:, None]
+        return ContactResult(distance, self.classify(distance), W, C)
 
     def invalid(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None) -> np.ndarray:
         """(N,) bool: candidates in the invalid class of eq. 2 (a penetration of at least

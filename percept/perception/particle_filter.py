@@ -81,6 +81,17 @@ class FilterParams:
     reinit_px: when a clear blob (as above) lies farther than this from every sample's
     projection, the samples are drawn anew along its ray (z band as at the start, velocity the
     current weighted mean): sensor resetting, beyond the seed (None: off).
+    friction_mu: Coulomb friction coefficient of the parts' contact (None: the seed's frictionless
+    comparison). When set, the measured force may carry, beside each sample's virtual (normal)
+    force, a tangential part up to ``friction_mu`` times its normal part, acting at the sample's
+    contact centroid (its torque added to the virtual one): :func:`friction_cone_residual`.
+    Without it a peg sliding down a wall or pressed into a jam (friction 0.3 in our world) shows
+    forces no frictionless sample explains, and the weights chase the few samples whose virtual
+    penetration happens to point that way. The magnitude of the normal force is then compared
+    with sigma_normal (N) instead of sigma_force: a pressed contact's force is set by the
+    robot's push, which the penalty stiffness predicts only loosely (1 mm of virtual penetration
+    is 25 N), while whether there is a contact and which way it pushes is what the wrist
+    sensor tells reliably (sigma_force, also the no-contact residual).
     """
 
     n_samples: int = 320
@@ -103,6 +114,8 @@ class FilterParams:
     clear_blob: bool = False
     max_speed: float | None = None
     reinit_px: float | None = None
+    friction_mu: float | None = None
+    sigma_normal: float = 5.0
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -115,11 +128,13 @@ class FilterParams:
             raise ConfigError(f"FilterParams.max_speed must be > 0 or None, got {self.max_speed}")
         if self.reinit_px is not None and not self.reinit_px > 0:
             raise ConfigError(f"FilterParams.reinit_px must be > 0 or None, got {self.reinit_px}")
+        if self.friction_mu is not None and not self.friction_mu >= 0:
+            raise ConfigError(f"FilterParams.friction_mu must be >= 0 or None, got {self.friction_mu}")
         if np.asarray(self.feature_H, float).shape != (3,):
             raise ConfigError(f"FilterParams.feature_H must be 3 numbers (m), got {self.feature_H}")
         if not 0 < self.miss_likelihood <= 1:
             raise ConfigError(f"FilterParams.miss_likelihood must be in (0, 1], got {self.miss_likelihood}")
-        for name in ("sigma_v_px", "sigma_d", "sigma_force", "sigma_torque", "init_z_band"):
+        for name in ("sigma_v_px", "sigma_d", "sigma_force", "sigma_normal", "sigma_torque", "init_z_band"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"FilterParams.{name} must be > 0, got {getattr(self, name)}")
         for name, n in (("sigma_x", 6), ("sigma_pb", 3), ("sigma_pp", 3)):
@@ -178,6 +193,34 @@ def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.nda
     cdf[-1] = 1.0
     u = (rng.random() + np.arange(n)) / n
     return np.minimum(np.searchsorted(cdf, u, side="right"), n - 1)
+
+
+def friction_cone_residual(wrench_v: np.ndarray, centroid: np.ndarray,
+                           wrench_m: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measured minus predicted contact wrench when the contact may carry Coulomb friction and
+    the penalty model's force magnitude is only a loose prediction (frame O; N, Nm about O).
+
+    wrench_v: (N, 6) the samples' frictionless virtual wrenches; centroid: (N, 3) their contact
+    centroids (m, O); wrench_m: (6,) the measured contact wrench; mu: friction coefficient.
+    Per sample in contact (virtual force f_v, normal n = f_v / |f_v|), the measured force f_m is
+    read as a normal force ``lam n`` (lam = max(f_m . n, 0)) plus a friction force t_e, its part
+    across n up to ``mu lam`` (the cone); the predicted torque is the virtual one scaled to that
+    normal force plus ``centroid x t_e``. Returns (r_force (N, 3): what neither explains;
+    r_normal (N,): lam - |f_v|, the penalty model's magnitude error; r_torque (N, 3)). A sample
+    out of contact (f_v = 0) explains nothing: r_force = f_m, r_normal = 0, r_torque = tau_m."""
+    fv, tv = wrench_v[:, :3], wrench_v[:, 3:]
+    fm, tm = np.asarray(wrench_m[:3], float), np.asarray(wrench_m[3:], float)
+    mag = np.linalg.norm(fv, axis=1)
+    touch = mag > 1e-9
+    n = np.where(touch[:, None], fv / np.maximum(mag, 1e-12)[:, None], 0.0)
+    lam = np.maximum(n @ fm, 0.0) * touch
+    t = fm[None] - (n @ fm)[:, None] * n
+    t_mag = np.linalg.norm(t, axis=1)
+    t_e = t * np.minimum(1.0, mu * lam / np.maximum(t_mag, 1e-12))[:, None]
+    r_force = fm[None] - lam[:, None] * n - t_e
+    r_normal = np.where(touch, lam - mag, 0.0)
+    tau_pred = tv * (lam / np.maximum(mag, 1e-12))[:, None] + np.cross(centroid, t_e)
+    return r_force, r_normal, tm[None] - tau_pred
 
 
 def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:
@@ -308,7 +351,12 @@ class ParticleFilter:
         if wrench_O is not None:
             w = np.asarray(wrench_O, float)
             sig = np.array([p.sigma_force] * 3 + [p.sigma_torque] * 3)
-            ll = ll - 0.5 * np.sum(((res.wrench - w[None]) / sig) ** 2, axis=1)
+            if p.friction_mu is None:
+                ll = ll - 0.5 * np.sum(((w[None] - res.wrench) / sig) ** 2, axis=1)
+            else:
+                r_f, r_n, r_t = friction_cone_residual(res.wrench, res.centroid, w, p.friction_mu)
+                ll = ll - 0.5 * (np.sum(r_f ** 2, axis=1) / p.sigma_force ** 2 + r_n ** 2 / p.sigma_normal ** 2
+                                 + np.sum(r_t ** 2, axis=1) / p.sigma_torque ** 2)
         return ll, res.cls
 
     def visual_log_likelihood(self, uv: np.ndarray, T_BO: np.ndarray) -> tuple[np.ndarray, int]:

@@ -78,6 +78,27 @@ def test_lateral_release_keeps_the_axial_set_point_and_orientation(knowledge):
     assert np.allclose(ctrl.target[:3, :3], R)
 
 
+def test_tilt_release_takes_the_measured_tool_axis_and_keeps_the_turn_and_position(knowledge):
+    """_release_tilt (on the floor, release_tilt): the set-point's tool axis becomes the measured
+    hand's; its turn about that axis and its position stay commanded."""
+    from percept.geometry.so3 import rot_x, rot_y, rot_z
+
+    ctrl = make_controller("dlr_pf", knowledge, {"release_tilt": True})
+    ctrl.reset(_obs(0.0, np.zeros((120, 160, 3), np.uint8)))
+    R_cmd = rot_z(0.7)
+    ctrl.target = make_pose(R_cmd, [0.010, -0.004, 0.030])
+    obs = _obs(0.0, np.zeros((120, 160, 3), np.uint8))
+    R_meas = rot_x(np.deg2rad(0.6)) @ rot_y(np.deg2rad(-0.3)) @ rot_z(0.5)
+    obs.T_BE = make_pose(R_meas, [0.012, -0.001, 0.045])
+    ctrl._release_tilt(obs)
+    R = ctrl.target[:3, :3]
+    assert np.allclose(R[:, 2], R_meas[:, 2], atol=1e-9)  # the measured tilt
+    assert np.allclose(ctrl.target[:3, 3], [0.010, -0.004, 0.030])
+    # the commanded turn about the axis: x stays within the tilt's size of the commanded x
+    assert np.degrees(np.arccos(np.clip(R[:, 0] @ R_cmd[:, 0], -1, 1))) < 0.7
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-9)
+
+
 def test_commands_carry_the_compliance_centre_at_the_peg_tip(knowledge):
     """compliance_centre "tip" (default): every Command puts the translational stiffness at the
     held peg's tip (O's origin in E, nominal grasp); "tcp" leaves it at the TCP (None)."""

@@ -147,3 +147,17 @@ def test_invalid_query_agrees_with_the_classes_away_from_the_threshold(round_mod
     far = np.abs(d - round_model.d_t) > 1.5e-3  # the nearest voxel is within 0.87 mm x L
     assert np.array_equal(inv[far], d[far] >= round_model.d_t)
     assert inv.any() and not inv.all()
+
+
+def test_contact_centroid_lies_where_the_peg_touches(round_model):
+    """The centroid (the lever of a friction force in the filter) sits at the touching side:
+    pressed against the -x wall it is at the peg's -x rim, on the top face overhanging +x it is
+    on the +x part of the face; out of contact it is zero."""
+    r = round_model.evaluate(_peg_at(-0.3e-3, 0.0, -0.02), np.zeros((1, 3)))
+    c = r.centroid[0]
+    assert c[0] < -0.03 and abs(c[1]) < 0.01  # the -x side of the 39.45 mm radius peg
+    r = round_model.evaluate(_peg_at(0.03, 0.0, -0.3e-3), np.zeros((1, 3)))
+    c = r.centroid[0]
+    assert c[0] > 0.0095 and abs(c[2]) < 1e-3  # on the face (z = 0 in O) beyond the rim (x > 9.55 mm)
+    r = round_model.evaluate(_peg_at(0.0, 0.0, 0.01), np.zeros((1, 3)))
+    assert np.all(r.centroid == 0)

@@ -353,3 +353,26 @@ def test_rigid_estimate_removes_the_virtual_penetration_of_the_measured_force(pf
     assert np.allclose(rep.estimate_rigid, hole - R @ f_O[:3] / 25000.0)  # 0.8 mm down, 0.08 mm along -y
     rep = pf.step(0.4, T_BO, None)  # no wrench: nothing to remove
     assert np.allclose(rep.estimate_rigid, rep.estimate)
+
+
+def test_friction_cone_residual_explains_friction_and_nothing_more():
+    from percept.perception.particle_filter import friction_cone_residual
+
+    wv = np.array([[0.0, 0.0, 10.0, 0.0, 0.0, 0.0], [0.0] * 6])  # pressed along +z; apart
+    c = np.array([[0.04, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    # 14 N along the normal and 3 N of friction (inside the 0.3 cone): only the magnitude error
+    r_f, r_n, r_t = friction_cone_residual(wv, c, np.array([3.0, 0.0, 14.0, 0.0, 0.0, 0.0]), 0.3)
+    assert np.allclose(r_f[0], 0) and r_n[0] == pytest.approx(4.0)
+    # the friction force at the centroid (0.04, 0, 0) adds c x t_e = (0, 0, 0) for t_e along x; along y it twists
+    r_f, r_n, r_t = friction_cone_residual(wv, c, np.array([0.0, 3.0, 10.0, 0.0, 0.0, 0.12]), 0.3)
+    assert np.allclose(r_f[0], 0) and np.allclose(r_t[0], 0)  # tau = 0.04 x 3 about z: predicted
+    # beyond the cone: the excess stays
+    r_f, _, _ = friction_cone_residual(wv, c, np.array([5.0, 0.0, 10.0, 0.0, 0.0, 0.0]), 0.3)
+    assert r_f[0] == pytest.approx([2.0, 0.0, 0.0])
+    # a pull (negative normal force) is no contact force at all: all of it is residual
+    r_f, r_n, _ = friction_cone_residual(wv, c, np.array([0.0, 0.0, -4.0, 0.0, 0.0, 0.0]), 0.3)
+    assert r_f[0] == pytest.approx([0.0, 0.0, -4.0]) and r_n[0] == pytest.approx(-10.0)
+    # a sample out of contact explains nothing, and with mu = 0 only the normal part is explained
+    r_f, r_n, r_t = friction_cone_residual(wv, c, np.array([5.0, 0.0, 10.0, 1.0, 0.0, 0.0]), 0.0)
+    assert r_f[1] == pytest.approx([5.0, 0.0, 10.0]) and r_n[1] == 0 and r_t[1] == pytest.approx([1.0, 0.0, 0.0])
+    assert r_f[0] == pytest.approx([5.0, 0.0, 0.0])
