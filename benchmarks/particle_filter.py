@@ -8,7 +8,8 @@ synthetic insertion (the measurements of tests/perception/test_particle_filter.p
 contact model's wrench at the true hole and its projection, with noise): 5 steps with
 the peg away from the hole ("free"), the peg descending through the opening ("entry",
 tip above 10 mm into the hole), inside it ("inserted") and pressing on the floor
-("seated"). Step times (ms) include propagation with the bridge test, both likelihoods
+("seated"), with dlr_pf's tactile comparison (``DlrConfig``: friction cone, sigma_force,
+sigma_normal; the other filter settings the seed's defaults). Step times (ms) include propagation with the bridge test, both likelihoods
 and resampling, by wall clock and by the thread's CPU time (``*_cpu_*``: the figure that holds
 on a shared machine); the voxel map / point shell build is timed apart (cached after it).
 """
@@ -26,6 +27,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from percept.control.dlr import DlrConfig  # noqa: E402
 from percept.geometry.camera import Intrinsics  # noqa: E402
 from percept.perception.contact_model import ContactModel  # noqa: E402
 from percept.perception.particle_filter import FilterParams, ParticleFilter, PinholeCamera  # noqa: E402
@@ -50,7 +52,11 @@ def run(part_name: str, samples: int, seed: int) -> dict:
     cam = _camera()
     rng = np.random.default_rng(seed)
     hole = np.array([0.52, 0.03, 0.0])
-    pf = ParticleFilter.for_part(part, cam, FilterParams(n_samples=samples), seed=seed)
+    # the tactile comparison dlr_pf runs (friction cone, its sigmas), the rest the seed's defaults
+    d = DlrConfig()
+    params = FilterParams(n_samples=samples, friction_mu=d.friction_mu, sigma_force=d.sigma_force,
+                          sigma_normal=d.sigma_normal)
+    pf = ParticleFilter.for_part(part, cam, params, seed=seed)
     pf.initialise_from_detection(cam.project(hole[None])[0] + rng.normal(0, 2.0, 2), 0.0)
     depth = part.insertion_depth
     phases: dict[str, list[float]] = {"free": [], "entry": [], "inserted": [], "seated": []}

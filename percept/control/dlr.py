@@ -85,7 +85,9 @@ class DlrConfig:
     on the floor, the set-point's tool axis follows the measured hand's too (no tilting spring
     torque; its turn about the axis stays commanded), so the floor's push can stand flat a peg
     that sits tilted in the fingers, as a compliant wrist would (our addition: a round peg in
-    the square hole stood 0.3-0.7 deg tilted on its edge, 0.2-0.4 mm short). release_in_hole_mm: on the
+    the square hole stood 0.3-0.7 deg tilted on its edge, 0.2-0.4 mm short; released from
+    release_in_hole_mm on instead: 8/10 round / round static episodes against 9/10).
+    release_in_hole_mm: on the
     last path segment, once the tip is this far below the estimated opening, the same lateral
     release holds for the rest of the descent (None: only on the floor): in the hole the walls
     fix the peg's lateral position, and our impedance is centred at the TCP, 80 mm above the
@@ -137,7 +139,7 @@ class DlrConfig:
     init_timeout_s: float = 2.0
     settle_s: float = 2.0
     release_lateral: bool = True
-    release_tilt: bool = False
+    release_tilt: bool = True
     release_in_hole_mm: float | None = 5.0
     depth_tol_mm: float = 5.0
     stall_s: float = 5.0
@@ -151,9 +153,9 @@ class DlrConfig:
     reinit_px: float | None = 50.0
     compliance_centre: str = "tip"
     peg_yaw_deg: float = 90.0
-    friction_mu: float | None = None
-    sigma_force: float = 5.0
-    sigma_normal: float = 5.0
+    friction_mu: float | None = 0.3
+    sigma_force: float = 2.0
+    sigma_normal: float = 8.0
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
