@@ -90,7 +90,10 @@ class ContactModel:
         # torque lever of each point's unit force about O: s_j x n_j (P, 3)
         self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
         self._normals = shell.normals_in.astype(np.float32)
-        self._points = shell.points.astype(np.float32)
+        # per point: inward normal, its lever about O and the point itself (P, 9), so that the
+        # force, the torque and the centroid's numerator are one product with the penetrations
+        self._nlp = np.ascontiguousarray(np.concatenate(
+            [self._normals, self._lever, shell.points.astype(np.float32)], axis=1))
         self._lip = voxmap.lipschitz()
 
     @classmethod
@@ -165,10 +168,10 @@ class ContactModel:
         if not len(idx):
             return ContactResult(distance, self.classify(distance), W, C)
         vm = self.voxmap
-        nrm, lev, pts = self._normals[idx], self._lever[idx], self._points[idx]
+        nlp = self._nlp[idx]
         if prune:
             perm, s0, r, order = self._bounds(qg, cg)
-            qg, nrm, lev, pts = qg[perm], nrm[perm], lev[perm], pts[perm]
+            qg, nlp = qg[perm], nlp[perm]
             # points 0..n_keep[i]-1 can penetrate candidate order[i] (s0 - L r < 0)
             n_keep = np.searchsorted(s0, self._lip * r[order] + 1e-6, side="left")
         else:
@@ -194,10 +197,9 @@ class ContactModel:
                 np.maximum(pen, 0, out=pen)
                 n_pen = np.count_nonzero(pen, axis=1)
                 scale = np.float32(self.stiffness) / np.maximum(n_pen, 1).astype(np.float32)
-                W[ids, :3] = (pen @ nrm[:m]) * scale[:, None]
-                W[ids, 3:] = (pen @ lev[:m]) * scale[:, None]
-                tot = pen.sum(axis=1)
-                C[ids] = (pen @ pts[:m]) / np.maximum(tot, np.float32(1e-12))[:, None]
+                acc = pen @ nlp[:m]  # (n, 9): sum pen n, sum pen (s x n), sum pen s
+                W[ids] = acc[:, :6] * scale[:, None]
+                C[ids] = acc[:, 6:] / np.maximum(pen.sum(axis=1), np.float32(1e-12))[:, None]
         return ContactResult(distance, self.classify(distance), W, C)
 
     def invalid(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None) -> np.ndarray:
