@@ -163,9 +163,11 @@ class DlrConfig:
         if self.likelihood not in LIKELIHOODS:
             raise ConfigError(f"dlr_pf.likelihood must be one of {LIKELIHOODS}, got {self.likelihood!r}")
         for name in ("filter_hz", "v_max", "w_max_deg", "d_t_max_mm", "d_r_max_deg", "settle_s", "stop_speed",
-                     "timeout_s", "init_timeout_s", "blob_size_tol"):
+                     "timeout_s", "init_timeout_s", "blob_size_tol", "sigma_force", "sigma_normal"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
+        if self.friction_mu is not None and not self.friction_mu >= 0:
+            raise ConfigError(f"dlr_pf.friction_mu must be >= 0 or null, got {self.friction_mu}")
         for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm"):
             v = getattr(self, name)
             if v is not None and not v > 0:

@@ -40,6 +40,10 @@ def test_registered_and_config_errors_name_the_key(knowledge):
         make_controller("dlr_pf", knowledge, {"max_speed_mm_s": -1.0})
     with pytest.raises(ConfigError, match="reinit_px"):
         make_controller("dlr_pf", knowledge, {"reinit_px": 0.0})
+    with pytest.raises(ConfigError, match="friction_mu"):
+        make_controller("dlr_pf", knowledge, {"friction_mu": -0.1})
+    with pytest.raises(ConfigError, match="sigma_normal"):
+        make_controller("dlr_pf", knowledge, {"sigma_normal": 0.0})
 
 
 def test_lost_blob_is_a_failed_episode_with_a_reason(knowledge):
@@ -130,3 +134,14 @@ def test_peg_yaw_turns_the_path_tilt_onto_the_hand_x_axis(knowledge, yaw, axis):
     w = so3_log(R_upright.T @ R_tilted)  # the tilt as a rotation vector in the upright E
     assert np.linalg.norm(w) == pytest.approx(np.deg2rad(10.0), abs=1e-9)
     assert abs(w[axis]) == pytest.approx(np.linalg.norm(w), rel=1e-6)
+
+
+def test_the_filter_gets_the_friction_cone_comparison(knowledge):
+    """dlr_pf's tactile comparison (friction_mu 0.3, sigma_force 2 N, sigma_normal 8 N) reaches
+    the filter; friction_mu null restores the seed's frictionless one."""
+    blank = np.zeros((120, 160, 3), np.uint8)
+    for params, mu in (({"blob_feature": "origin"}, 0.3), ({"blob_feature": "origin", "friction_mu": None}, None)):
+        ctrl = make_controller("dlr_pf", knowledge, params)
+        ctrl.reset(_obs(0.0, blank))
+        p = ctrl._filter(_obs(0.0, blank)).params
+        assert p.friction_mu == mu and p.sigma_force == 2.0 and p.sigma_normal == 8.0
