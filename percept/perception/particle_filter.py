@@ -45,7 +45,13 @@ import numpy as np
 
 from percept.perception.contact_model import INVALID, ContactModel
 # the sensors (re-exported: callers import them from here)
-from percept.perception.pf_sensors import FT_SITE_E, GRAVITY_B, PinholeCamera, contact_wrench_in_peg  # noqa: F401
+from percept.perception.pf_sensors import (  # noqa: F401
+    FT_SITE_E,
+    GRAVITY_B,
+    PinholeCamera,
+    contact_wrench_in_peg,
+    friction_cone_residual,
+)
 from percept.strict import ConfigError
 
 LIKELIHOODS = ("visual_tactile", "tactile", "visual")
@@ -193,34 +199,6 @@ def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.nda
     cdf[-1] = 1.0
     u = (rng.random() + np.arange(n)) / n
     return np.minimum(np.searchsorted(cdf, u, side="right"), n - 1)
-
-
-def friction_cone_residual(wrench_v: np.ndarray, centroid: np.ndarray,
-                           wrench_m: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Measured minus predicted contact wrench when the contact may carry Coulomb friction and
-    the penalty model's force magnitude is only a loose prediction (frame O; N, Nm about O).
-
-    wrench_v: (N, 6) the samples' frictionless virtual wrenches; centroid: (N, 3) their contact
-    centroids (m, O); wrench_m: (6,) the measured contact wrench; mu: friction coefficient.
-    Per sample in contact (virtual force f_v, normal n = f_v / |f_v|), the measured force f_m is
-    read as a normal force ``lam n`` (lam = max(f_m . n, 0)) plus a friction force t_e, its part
-    across n up to ``mu lam`` (the cone); the predicted torque is the virtual one scaled to that
-    normal force plus ``centroid x t_e``. Returns (r_force (N, 3): what neither explains;
-    r_normal (N,): lam - |f_v|, the penalty model's magnitude error; r_torque (N, 3)). A sample
-    out of contact (f_v = 0) explains nothing: r_force = f_m, r_normal = 0, r_torque = tau_m."""
-    fv, tv = wrench_v[:, :3], wrench_v[:, 3:]
-    fm, tm = np.asarray(wrench_m[:3], float), np.asarray(wrench_m[3:], float)
-    mag = np.linalg.norm(fv, axis=1)
-    touch = mag > 1e-9
-    n = np.where(touch[:, None], fv / np.maximum(mag, 1e-12)[:, None], 0.0)
-    lam = np.maximum(n @ fm, 0.0) * touch
-    t = fm[None] - (n @ fm)[:, None] * n
-    t_mag = np.linalg.norm(t, axis=1)
-    t_e = t * np.minimum(1.0, mu * lam / np.maximum(t_mag, 1e-12))[:, None]
-    r_force = fm[None] - lam[:, None] * n - t_e
-    r_normal = np.where(touch, lam - mag, 0.0)
-    tau_pred = tv * (lam / np.maximum(mag, 1e-12))[:, None] + np.cross(centroid, t_e)
-    return r_force, r_normal, tm[None] - tau_pred
 
 
 def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:

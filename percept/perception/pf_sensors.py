@@ -1,5 +1,6 @@
 """The filter's two sensors: the fixed pinhole camera (projection and rays) and the wrist
-F/T reading turned into the contact wrench on the held peg (DLR seed Sec. 4.4-4.5)."""
+F/T reading turned into the contact wrench on the held peg (DLR seed Sec. 4.4-4.5), and the
+friction-cone comparison of that wrench with a virtual one (ours, beyond the seed)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -62,3 +63,31 @@ def contact_wrench_in_peg(wrench_E: np.ndarray, T_BE: np.ndarray, T_EO: np.ndarr
     M_O = M_site + np.cross(s - T_EO[:3, 3], F_E)  # about O's origin
     R_OE = T_EO[:3, :3].T
     return np.concatenate([R_OE @ F_E, R_OE @ M_O])
+
+
+def friction_cone_residual(wrench_v: np.ndarray, centroid: np.ndarray,
+                           wrench_m: np.ndarray, mu: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measured minus predicted contact wrench when the contact may carry Coulomb friction and
+    the penalty model's force magnitude is only a loose prediction (frame O; N, Nm about O).
+
+    wrench_v: (N, 6) the samples' frictionless virtual wrenches; centroid: (N, 3) their contact
+    centroids (m, O); wrench_m: (6,) the measured contact wrench; mu: friction coefficient.
+    Per sample in contact (virtual force f_v, normal n = f_v / |f_v|), the measured force f_m is
+    read as a normal force ``lam n`` (lam = max(f_m . n, 0)) plus a friction force t_e, its part
+    across n up to ``mu lam`` (the cone); the predicted torque is the virtual one scaled to that
+    normal force plus ``centroid x t_e``. Returns (r_force (N, 3): what neither explains;
+    r_normal (N,): lam - |f_v|, the penalty model's magnitude error; r_torque (N, 3)). A sample
+    out of contact (f_v = 0) explains nothing: r_force = f_m, r_normal = 0, r_torque = tau_m."""
+    fv, tv = wrench_v[:, :3], wrench_v[:, 3:]
+    fm, tm = np.asarray(wrench_m[:3], float), np.asarray(wrench_m[3:], float)
+    mag = np.linalg.norm(fv, axis=1)
+    touch = mag > 1e-9
+    n = np.where(touch[:, None], fv / np.maximum(mag, 1e-12)[:, None], 0.0)
+    lam = np.maximum(n @ fm, 0.0) * touch
+    t = fm[None] - (n @ fm)[:, None] * n
+    t_mag = np.linalg.norm(t, axis=1)
+    t_e = t * np.minimum(1.0, mu * lam / np.maximum(t_mag, 1e-12))[:, None]
+    r_force = fm[None] - lam[:, None] * n - t_e
+    r_normal = np.where(touch, lam - mag, 0.0)
+    tau_pred = tv * (lam / np.maximum(mag, 1e-12))[:, None] + np.cross(centroid, t_e)
+    return r_force, r_normal, tm[None] - tau_pred
