@@ -48,6 +48,7 @@ import numpy as np
 
 from percept.control.base import Action, TaskKnowledge, register_controller
 from percept.control.motion import step_toward
+from percept.control.dlr_retreat import Retreat, RetreatPolicy
 from percept.control.path import TILT_AND_ALIGN, AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import rot_z, so3_exp
@@ -56,7 +57,7 @@ from percept.strict import ConfigError
 
 TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
               "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff", "vel_x_mm_s", "vel_y_mm_s",
-              "reinit", "fx_N", "fy_N", "fz_N", "est_rigid_x_mm", "est_rigid_y_mm", "est_rigid_z_mm")
+              "reinit", "fx_N", "fy_N", "fz_N", "est_rigid_x_mm", "est_rigid_y_mm", "est_rigid_z_mm", "retreat")
 
 
 @dataclass
@@ -109,7 +110,10 @@ class DlrConfig:
     their normal forces, instead of about the finger axis, where only the pads' torsional
     friction holds the peg (our addition). friction_mu: the parts' assumed Coulomb friction in the
     tactile likelihood (FilterParams.friction_mu; None: the seed's frictionless comparison);
-    sigma_force / sigma_normal: FilterParams' (N)."""
+    sigma_force / sigma_normal: FilterParams' (N). retreat_after_s / retreat_max: no path
+    progress this long (s) before the last segment sends the hand back to its start pose to
+    re-localise the hole by the camera, then the path restarts, at most retreat_max times
+    (:mod:`percept.control.dlr_retreat`, our addition; None: off)."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -156,6 +160,8 @@ class DlrConfig:
     friction_mu: float | None = 0.3
     sigma_force: float = 2.0
     sigma_normal: float = 8.0
+    retreat_after_s: float | None = None
+    retreat_max: int = 1
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -166,6 +172,8 @@ class DlrConfig:
                      "timeout_s", "init_timeout_s", "blob_size_tol", "sigma_force", "sigma_normal"):
             if not getattr(self, name) > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0, got {getattr(self, name)}")
+        if self.retreat_after_s is not None and not self.retreat_after_s > 0:
+            raise ConfigError(f"dlr_pf.retreat_after_s must be > 0 or null, got {self.retreat_after_s}")
         if self.friction_mu is not None and not self.friction_mu >= 0:
             raise ConfigError(f"dlr_pf.friction_mu must be >= 0 or null, got {self.friction_mu}")
         for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm"):
@@ -261,6 +269,9 @@ class DlrParticleFilterController:
         self.target = obs.T_BE.copy()
         self.goal = obs.T_BE.copy()
         self.executor.reset()
+        self.retreat = None if self.cfg.retreat_after_s is None else Retreat(
+            RetreatPolicy(after_s=self.cfg.retreat_after_s, max_retries=self.cfg.retreat_max), obs.T_BE,
+            self.R_BH[:, 2])
         self.blob_size: float | None = None
         self.last = {k: float("nan") for k in TRACE_KEYS}
         self._z_prev: float | None = None
@@ -311,10 +322,20 @@ class DlrParticleFilterController:
                          filter_ms=rep.ms, n_eff=rep.n_eff, vel_x_mm_s=1e3 * rep.velocity[0],
                          vel_y_mm_s=1e3 * rep.velocity[1], reinit=float(rep.reinitialised))
         if self.n_filter >= c.start_step:
+            if self.retreat is not None and self.retreat.active:
+                seen = uv is not None or not self.pf.params.uses_visual
+                if not self.retreat.observe(seen, obs.T_BE, obs.t):
+                    self.goal = self.retreat.goal(obs.T_BE)
+                    return None
+                self.executor.reset()  # back home with the hole in view: the path again
             T_BC_hat = make_pose(self.R_BH, est)
             st = self.executor.step(T_BC_hat, T_BO)
             self.goal = st.T_BD @ self.T_OE
             self.last.update(path_index=float(st.index), d_T_mm=1e3 * st.d_T, d_R_deg=float(np.rad2deg(st.d_R)))
+            if self.retreat is not None and self.retreat.progress(obs.t, st.index, st.index >= self.final_start,
+                                                                  obs.T_BE):
+                self.goal = self.retreat.goal(obs.T_BE)
+        self.last["retreat"] = float(self.retreat is not None and self.retreat.active)
         return None
 
     def act(self, obs: Observation) -> Action:
@@ -329,8 +350,9 @@ class DlrParticleFilterController:
                 phase, done = end, True
         self.n_act += 1
         if not done and self.n_filter >= c.start_step:
-            final = self.executor.index >= self.final_start
-            phase = "path_final" if final else "path"
+            retreating = self.retreat is not None and self.retreat.active
+            final = self.executor.index >= self.final_start and not retreating
+            phase = "retreat" if retreating else ("path_final" if final else "path")
             self.target = step_toward(self.target, self.goal, self.dt, c.v_max, np.deg2rad(c.w_max_deg))
             if final and c.release_in_hole_mm is not None and self._tip_H(obs)[2] <= -1e-3 * c.release_in_hole_mm:
                 self._release_lateral(obs)
