@@ -49,7 +49,7 @@ import numpy as np
 from percept.control.base import Action, TaskKnowledge, register_controller
 from percept.control.motion import step_toward
 from percept.control.dlr_retreat import Retreat, RetreatPolicy
-from percept.control.path import TILT_AND_ALIGN, AdaptivePathExecutor, interpolate_path
+from percept.control.path import TILT_AND_ALIGN_NO_YAW, AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import rot_z, so3_exp
 from percept.sim.observation import Command, Observation
@@ -71,7 +71,8 @@ class DlrConfig:
     blob's likelihood for samples the camera would see (FilterParams). clip_z_band: keep the
     samples in the initial 10 mm z band (FilterParams). filter_hz: filter and
     path-executor rate (5 Hz). start_step: filter steps before the peg moves (25).
-    path: rows [x, y, z mm, alpha, beta, gamma deg] (percept/control/path.py);
+    path: rows [x, y, z mm, alpha, beta, gamma deg] (percept/control/path.py; default Table 1 without
+    its yaw rows, TILT_AND_ALIGN_NO_YAW, see there);
     points_per_mm / points_per_deg: its interpolation; scale_xyz: scales its translations.
     d_t_max_mm / d_r_max_deg: Algorithm 3's tolerances (5 mm, 5 deg).
     stiffness_t (N/m, world), stiffness_r (Nm/rad, tool axes); force_amp / force_freq (N, Hz,
@@ -125,7 +126,7 @@ class DlrConfig:
     clip_z_band: bool = True
     filter_hz: float = 5.0
     start_step: int = 25
-    path: list = field(default_factory=lambda: [list(r) for r in TILT_AND_ALIGN])
+    path: list = field(default_factory=lambda: [list(r) for r in TILT_AND_ALIGN_NO_YAW])
     points_per_mm: float = 0.5
     points_per_deg: float = 1.0
     scale_xyz: float = 1.0

@@ -45,6 +45,15 @@ TILT_AND_ALIGN: tuple[tuple[float, ...], ...] = (
     (0.0, 0.0, -70.0, 0.0, 0.0, 0.0),
 )
 
+#: Table 1's path without its yaw (alpha) of rows 3-4 (-3 / +3 deg about the hole axis): the
+#: default of ``dlr_pf`` (our departure). With the yaw, a square peg entering the square hole
+#: (0.1 mm clearance, about 0.14 deg of yaw play) is twisted against the walls by up to
+#: 50 Nm/rad x 3 deg = 2.6 Nm, about what our two pads hold by friction about the peg's axis
+#: (2 x 1.2 x 30 N x 40 mm = 2.9 Nm; the seed's grasp is rigid): on static square / square
+#: episodes 0-15 it turned 1.5-6 deg in the fingers and jammed in 3 (13/16), without it 16/16.
+TILT_AND_ALIGN_NO_YAW: tuple[tuple[float, ...], ...] = tuple(
+    (x, y, z, 0.0, b, g) for x, y, z, _, b, g in TILT_AND_ALIGN)
+
 
 def row_to_pose(row, R_HO_seated: np.ndarray | None = None, scale_xyz: float = 1.0) -> np.ndarray:
     """T_CD (4, 4) of one path row ``[x, y, z (mm), alpha, beta, gamma (deg)]`` (module

@@ -60,3 +60,16 @@ def test_executor_rotation_tolerance():
     ex = AdaptivePathExecutor(path, 5e-3, np.deg2rad(5))
     s = ex.step(np.eye(4), path[0] @ make_pose(rot_z(np.deg2rad(6))))
     assert not s.reached and s.d_R == pytest.approx(np.deg2rad(6))
+
+
+def test_the_default_path_is_table_1_without_its_yaw():
+    """dlr_pf's default path: Table 1's rows with alpha (yaw about the hole axis) zeroed and all
+    else kept (percept/control/path.py says why)."""
+    from percept.control.dlr import DlrConfig
+    from percept.control.path import TILT_AND_ALIGN_NO_YAW
+
+    assert [r[3] for r in TILT_AND_ALIGN] == [0.0, 0.0, -3.0, 3.0, 0.0]
+    assert all(r[3] == 0.0 for r in TILT_AND_ALIGN_NO_YAW)
+    for a, b in zip(TILT_AND_ALIGN, TILT_AND_ALIGN_NO_YAW):
+        assert a[:3] == b[:3] and a[4:] == b[4:]
+    assert DlrConfig().path == [list(r) for r in TILT_AND_ALIGN_NO_YAW]
