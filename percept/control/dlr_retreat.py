@@ -22,7 +22,8 @@ import numpy as np
 
 @dataclass
 class RetreatPolicy:
-    """after_s: no path progress this long (s) before the last segment triggers a retreat.
+    """after_s: no path progress this long (s) past the first frame and before the last segment
+    triggers a retreat.
     max_retries: retreats per episode. blob_steps: consecutive filter steps with a detection at
     the start pose before the path restarts. reach_m: the hand counts as at a waypoint within
     this distance (m). lift_m: the straight lift along the hole axis first (m)."""
@@ -55,7 +56,8 @@ class Retreat:
         if self._index != index:
             self._index, self._since = index, t
             return False
-        if not final and t - self._since > self.policy.after_s and self.retries < self.policy.max_retries:
+        # index 0 is the approach from the start pose (seconds long by design), never a stall
+        if index >= 1 and not final and t - self._since > self.policy.after_s and self.retries < self.policy.max_retries:
             self.active, self._streak = True, 0
             self.retries += 1
             self.lift = np.asarray(T_BE, float).copy()

@@ -40,7 +40,9 @@ def test_the_path_restarts_only_home_with_the_blob_seen_and_retries_are_capped()
     assert not r.progress(10.0, 0, False, home) and not r.active
 
 
-def test_the_last_segment_never_retreats():
+def test_the_approach_and_the_last_segment_never_retreat():
     r = Retreat(RetreatPolicy(after_s=1.0), _at(0, 0, 0.2), np.array([0.0, 0.0, 1.0]))
-    r.progress(0.0, 40, True, _at(0, 0, 0))
-    assert not r.progress(20.0, 40, True, _at(0, 0, 0))
+    r.progress(0.0, 0, False, _at(0, 0, 0))  # the approach to the first frame takes seconds
+    assert not r.progress(7.0, 0, False, _at(0, 0, 0))
+    r.progress(8.0, 40, True, _at(0, 0, 0))
+    assert not r.progress(28.0, 40, True, _at(0, 0, 0))
