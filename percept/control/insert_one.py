@@ -90,7 +90,10 @@ class InsertOneConfig:
     (:func:`~percept.perception.tracker_polarity.check_polarity`); eq. 5 then turns the
     wrist as needed. regrasp: our addition, off by default (``depth_m`` 0): a part
     found (eq. 2, before eq. 5) sitting deeper between the fingers than demonstrated is put
-    down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`)."""
+    down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`).
+    pick_tracker: our addition, TrackerConfig overrides (on top of ``tracker``) while the
+    part is found on the table and picked (phases ``locate`` and ``grasp``, the regrasp's
+    pick included); empty: ``tracker`` throughout."""
 
     checkpoint_params = ("demo",)
 
@@ -116,6 +119,7 @@ class InsertOneConfig:
     polarity_check: bool = True
     polarity: PolarityConfig = field(default_factory=PolarityConfig)
     regrasp: RegraspConfig = field(default_factory=RegraspConfig)
+    pick_tracker: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
@@ -165,7 +169,9 @@ class InsertOneBase:
         if self.demo.camera not in names:
             raise ValueError(f"{self.name}: the demo's camera {self.demo.camera!r} is not among cameras {names}")
         cams = [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in names]
-        self.tracker = Tracker(self.model, cams, TrackerConfig.from_dict(dict(self.cfg.tracker)))
+        self._tracker_cfg = TrackerConfig.from_dict(dict(self.cfg.tracker))
+        self._pick_tracker_cfg = TrackerConfig.from_dict({**dict(self.cfg.tracker), **dict(self.cfg.pick_tracker)})
+        self.tracker = Tracker(self.model, cams, self._tracker_cfg)
         self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
         self.up = self.demo.insertion_axis()
         self._trace = {"e_c": [], "e_c_trans_mm": []}
@@ -200,6 +206,7 @@ class InsertOneBase:
         from percept.perception.tracker_init import TableInitConfig, initialise_on_table
 
         self.phase = "locate"
+        self.tracker.cfg = self._pick_tracker_cfg
         res = initialise_on_table(self.tracker, obs.images, TableInitConfig(n_yaw=self.cfg.grasp.n_yaw))
         if res.status != "ok":
             raise TrackLost(f"the part was not found on the table (best score {res.score:.2f})")
@@ -216,7 +223,11 @@ class InsertOneBase:
         return {k: list(v) for k, v in self._trace.items()}
 
     def _track(self, obs: Observation) -> np.ndarray:
-        """Update the tracker on ``obs``; the object pose T_CO in the demo camera's frame."""
+        """Update the tracker on ``obs``; the object pose T_CO in the demo camera's frame.
+        While the part is found and picked the tracker runs with ``pick_tracker``: the
+        depth-only final searches lean on the few depth points the closing fingers leave
+        and lost a plug adapter during the lift (README, Insert-One)."""
+        self.tracker.cfg = self._pick_tracker_cfg if self.phase in ("locate", "grasp") else self._tracker_cfg
         if self.held:  # the part moves with the hand: predict by the hand's measured motion
             self.tracker.move(obs.T_BE @ inv_pose(self._T_BE_prev))
         self._T_BE_prev = obs.T_BE.copy()
@@ -347,6 +358,7 @@ class InsertOneBase:
             if not done:
                 return Action(cmd, self.pick.phase, False)
             self.setpoint = self.pick.setpoint.copy()
+            self.tracker.cfg = self._tracker_cfg  # the check as validated: the alignment's schedule
             if self.cfg.polarity_check and self.part.symmetry == 1 and not self._regrasped:
                 self._check_polarity(obs)
             self.phase = "align"
