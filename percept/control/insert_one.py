@@ -52,7 +52,8 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
-from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose, nearest_equivalent
+from percept.control.insert_one_grasp import (GraspConfig, RepickConfig, Retreat, TableGrasp, grasp_pose,
+                                              nearest_equivalent, part_dropped)
 from percept.control.insert_one_regrasp import PutDown, RegraspConfig, in_hand_depth
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import reached, step_toward
@@ -93,7 +94,11 @@ class InsertOneConfig:
     down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`).
     pick_tracker: our addition, TrackerConfig overrides (on top of ``tracker``) while the
     part is found on the table and picked (phases ``locate`` and ``grasp``, the regrasp's
-    pick included); empty: ``tracker`` throughout."""
+    pick included); empty: ``tracker`` throughout. repick: our addition, off by default
+    (``max_repicks`` 0): a part whose track is lost while the fingers, commanded shut on
+    it, have closed on nothing fell out of the hand: the hand opens, goes back to its start
+    pose and the part is found on the table and picked again
+    (:class:`~percept.control.insert_one_grasp.Retreat`)."""
 
     checkpoint_params = ("demo",)
 
@@ -120,6 +125,7 @@ class InsertOneConfig:
     polarity: PolarityConfig = field(default_factory=PolarityConfig)
     regrasp: RegraspConfig = field(default_factory=RegraspConfig)
     pick_tracker: dict = field(default_factory=dict)
+    repick: RepickConfig = field(default_factory=RepickConfig)
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
@@ -184,6 +190,9 @@ class InsertOneBase:
         self.script: ScriptedInsertion | None = None
         self.put_down: PutDown | None = None
         self._regrasped = False
+        self._T_BE_home = obs.T_BE.copy()
+        self.retreat: Retreat | None = None
+        self._repicks = 0
         on_table = self.cfg.start == "table" or (
             self.cfg.start == "auto" and obs.gripper_width > self.part.grasp.width + 0.005)
         self._picked = on_table  # the part was picked from the table in this episode
@@ -349,6 +358,44 @@ class InsertOneBase:
             self._goal = shifted(self.setpoint, self.up, -(self.demo.clearance_m + self.part.insertion_depth))
 
     def act(self, obs: Observation) -> Action:
+        try:
+            return self._act(obs)
+        except TrackLost:
+            if not (self.held and self._repicks < self.cfg.repick.max_repicks
+                    and part_dropped(obs.gripper_width, self.part.grasp.width, self.cfg.repick)):
+                raise
+        return self._start_repick(obs)
+
+    def _start_repick(self, obs: Observation) -> Action:
+        """The part fell out of the hand (its track lost, the fingers shut on nothing): open,
+        go back to the start pose, then find it on the table and pick it again (trace
+        ``repick``: the count, and ``repick_t_s``: when)."""
+        T_from = {"grasp": getattr(self, "pick", None), "put_down": self.put_down}.get(self.phase)
+        T_from = T_from.setpoint if T_from is not None else self.setpoint
+        self._repicks += 1
+        self._trace["repick"] = [float(self._repicks)]
+        self._trace.setdefault("repick_t_s", []).append(float(obs.t))
+        open_m = min(self.cfg.grasp.max_open_m, self.part.grasp.width + self.cfg.grasp.open_margin_m)
+        self.retreat = Retreat(self.cfg.repick, T_from, self._T_BE_home, open_m, self.k.dt)
+        self.held, self.via, self.iteration, self.phase = False, None, 0, "retreat"
+        return self._step_retreat(obs)
+
+    def _step_retreat(self, obs: Observation) -> Action:
+        """One period of the retreat after a drop; once it is over, the table start again."""
+        cmd, done = self.retreat.step(obs)
+        self.setpoint = self.retreat.setpoint.copy()
+        if not done:
+            return Action(cmd, "retreat", False)
+        if obs.gripper_width < self.part.grasp.width:
+            raise TrackLost(f"the part fell out of the hand and the fingers did not open again "
+                            f"(measured opening {1e3 * obs.gripper_width:.1f} mm)")
+        self._reset_table(obs)
+        self._picked = True
+        return Action(cmd, "retreat", False)
+
+    def _act(self, obs: Observation) -> Action:
+        if self.phase == "retreat":
+            return self._step_retreat(obs)
         if self.phase == "put_down":
             return self._step_put_down(obs)
         if self.phase == "grasp":

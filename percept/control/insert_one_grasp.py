@@ -140,3 +140,51 @@ class TableGrasp:
         self.setpoint = step_toward(self.setpoint, self.T_lift, self.dt, c.v_descend, c.w_free)
         return Command(self.setpoint, 0.0), reached(self.setpoint, self.T_lift, 1e-9, 1e-9)
 
+
+
+@dataclass
+class RepickConfig:
+    """Our addition: a part that fell out of the hand is found on the table and picked again.
+
+    max_repicks: re-picks allowed per episode (0 = never: a part lost from the hand fails
+    the episode, as before). width_margin_m: the part counts as dropped when its track is
+    lost while the fingers are closed on it and the measured opening is more than this
+    below the part's grasp width (m): the fingers closed on nothing. settle_s: after the
+    hand is back at its start pose, wait this long (s) before looking for the part (it may
+    still be rolling). v_move / w_move: set-point speed limits of that retreat (m/s, rad/s)."""
+
+    max_repicks: int = 0
+    width_margin_m: float = 0.005
+    settle_s: float = 0.5
+    v_move: float = 0.1
+    w_move: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.max_repicks < 0 or self.width_margin_m <= 0 or self.settle_s < 0 or min(self.v_move, self.w_move) <= 0:
+            raise ValueError("RepickConfig: need max_repicks >= 0, width_margin_m > 0, settle_s >= 0, speeds > 0")
+
+
+def part_dropped(gripper_width: float, grasp_width: float, cfg: RepickConfig) -> bool:
+    """Whether fingers commanded shut on a part of ``grasp_width`` (m) measure an opening
+    ``gripper_width`` (m) so much narrower that nothing can be between them."""
+    return gripper_width < grasp_width - cfg.width_margin_m
+
+
+class Retreat:
+    """After a drop: open the fingers to ``open_m`` and go back to ``T_BE_home`` (the start
+    pose of the table start, from which the table initialisation looks), then wait
+    ``cfg.settle_s``; one control period per :meth:`step`."""
+
+    def __init__(self, cfg: RepickConfig, T_from: np.ndarray, T_BE_home: np.ndarray, open_m: float, dt: float):
+        self.cfg, self.dt, self.open = cfg, dt, open_m
+        self.setpoint = np.asarray(T_from, float).copy()
+        self.home = np.asarray(T_BE_home, float).copy()
+        self._reached_at: float | None = None
+
+    def step(self, obs: Observation) -> tuple[Command, bool]:
+        """The command of this period and whether the hand is home and the wait is over."""
+        self.setpoint = step_toward(self.setpoint, self.home, self.dt, self.cfg.v_move, self.cfg.w_move)
+        if reached(self.setpoint, self.home, 1e-9, 1e-9) and self._reached_at is None:
+            self._reached_at = obs.t
+        done = self._reached_at is not None and obs.t - self._reached_at >= self.cfg.settle_s
+        return Command(self.setpoint, self.open), done
