@@ -7,6 +7,7 @@ params:
   regrasp: {depth_m: 0.002}          # ours: a part > 2 mm deeper in the fingers than demonstrated is put down and picked again (README)
   pick_tracker: {depth_only_final: 0}   # ours: ICG's schedule (region term in every search) while finding and picking the part (README)
   repick: {max_repicks: 1}             # ours: a part knocked out of the hand is found on the table and picked again (README)
+  grasp: {hold_below_m: 0.015}         # ours: hold at 15 mm below the part's width, not shut: the same 30 N squeeze, and fingers that lose the part stop there (README)
 env:
   obs_cameras: {front: rgbd, side: rgbd}   # the seed's two tracking cameras; front is the major one
   calib_rig: front                          # calibrated to each other: one T_BC error for both

@@ -52,18 +52,14 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
-from percept.control.insert_one_grasp import (GraspConfig, RepickConfig, Retreat, TableGrasp, grasp_pose,
-                                              nearest_equivalent, part_dropped)
-from percept.control.insert_one_regrasp import PutDown, RegraspConfig, in_hand_depth
+from percept.control.insert_one_grasp import GraspConfig, RepickConfig, TableGrasp, grasp_pose, nearest_equivalent, part_dropped
+from percept.control.insert_one_recover import Recoveries, TrackLost
+from percept.control.insert_one_regrasp import RegraspConfig
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import reached, step_toward
 from percept.geometry.se3 import inv_pose, pose_error
 from percept.perception.tracker_polarity import PolarityConfig
 from percept.sim.observation import Command, Observation
-
-
-class TrackLost(RuntimeError):
-    """The tracker lost the object: the episode cannot go on."""
 
 
 @dataclass
@@ -148,7 +144,7 @@ def _view_model(part):
     return _MODELS[key]
 
 
-class InsertOneBase:
+class InsertOneBase(Recoveries):
     """Shared alignment / finish logic; subclasses set ``feedback`` and ``finish``."""
 
     requires_oracle = False
@@ -191,7 +187,7 @@ class InsertOneBase:
         self.put_down: PutDown | None = None
         self._regrasped = False
         self._T_BE_home = obs.T_BE.copy()
-        self.retreat: Retreat | None = None
+        self.retreat = None  # the re-pick's Retreat, once a drop started it
         self._repicks = 0
         on_table = self.cfg.start == "table" or (
             self.cfg.start == "auto" and obs.gripper_width > self.part.grasp.width + 0.005)
@@ -303,46 +299,6 @@ class InsertOneBase:
         self.iteration += 1
         self._reached_at = None
 
-    def _needs_regrasp(self, obs: Observation, T_CO: np.ndarray) -> bool:
-        """At each alignment iteration until it has fired once: if the part sits more than
-        ``regrasp.depth_m`` deeper between the fingers than demonstrated, start putting it
-        down; the alignment then starts again from eq. 5 after the pick (trace
-        ``in_hand_depth_mm`` per check and ``regrasp`` 1 once it fired). Checked at every
-        iteration, not only before eq. 5: along its axis the held part is seen mostly by its
-        end faces, and three updates from the demonstrated grasp found 1.3 mm of a true 8.1 mm
-        (Table II, T_EO episode 11); it had converged by the next iteration. The in-hand pose
-        is eq. 2 with the hand placed in the camera by the robot's own motion since the demo,
-        so a wrong believed T_BC does not fake a depth."""
-        c = self.cfg.regrasp
-        if c.depth_m <= 0 or self._regrasped:
-            return False
-        T_EO = inv_pose(self.demo.predicted_T_CE(obs.T_BE)) @ T_CO
-        depth = in_hand_depth(T_EO, self.demo.T_EO_p)
-        self._trace.setdefault("in_hand_depth_mm", []).append(1e3 * depth)
-        if depth <= c.depth_m:
-            return False
-        self._regrasped, self.iteration = True, 0
-        self._trace["regrasp"] = [1.0]
-        R_up = self.demo.T_BE_p[:3, :3] @ self.demo.T_EO_p[:3, :3]
-        self.put_down = PutDown(c, self.setpoint, T_EO, R_up, self.part.grasp.width, self.k.dt)
-        self.phase = "put_down"
-        return True
-
-    def _step_put_down(self, obs: Observation) -> Action:
-        """One period of the put-down; once the hand is clear, the eq. 3 pick of the tracked part."""
-        self.held = self.put_down.held
-        self._track(obs)
-        cmd, done = self.put_down.step(obs)
-        self.setpoint = self.put_down.setpoint.copy()
-        if done:
-            T_BO = self.tracker.T_BO
-            if self.cfg.grasp_through_demo:
-                T_BO = self.demo.T_BC_demo() @ inv_pose(self.T_BC) @ T_BO
-            T_g = grasp_pose(T_BO, self.demo.T_EO_p, self.demo.T_BE_p[:3, :3], self.part.symmetry)
-            self.pick = TableGrasp(self.cfg.grasp, T_g, self.part.grasp.width, self.k.dt, self.setpoint)
-            self.held, self._picked, self.phase = False, True, "grasp"
-        return Action(cmd, self.put_down.phase, False)
-
     def _start_finish(self, obs: Observation) -> None:
         # The surface, as the TCP height at which the object would touch it: the demo held
         # the object clearance_m above it at the pose just aligned to.
@@ -366,35 +322,8 @@ class InsertOneBase:
                 raise
         return self._start_repick(obs)
 
-    def _start_repick(self, obs: Observation) -> Action:
-        """The part fell out of the hand (its track lost, the fingers shut on nothing): open,
-        go back to the start pose, then find it on the table and pick it again (trace
-        ``repick``: the count, and ``repick_t_s``: when)."""
-        T_from = {"grasp": getattr(self, "pick", None), "put_down": self.put_down}.get(self.phase)
-        T_from = T_from.setpoint if T_from is not None else self.setpoint
-        self._repicks += 1
-        self._trace["repick"] = [float(self._repicks)]
-        self._trace.setdefault("repick_t_s", []).append(float(obs.t))
-        open_m = min(self.cfg.grasp.max_open_m, self.part.grasp.width + self.cfg.grasp.open_margin_m)
-        self.retreat = Retreat(self.cfg.repick, T_from, self._T_BE_home, open_m, self.k.dt)
-        self.held, self.via, self.iteration, self.phase = False, None, 0, "retreat"
-        return self._step_retreat(obs)
-
-    def _step_retreat(self, obs: Observation) -> Action:
-        """One period of the retreat after a drop; once it is over, the table start again."""
-        cmd, done = self.retreat.step(obs)
-        self.setpoint = self.retreat.setpoint.copy()
-        if not done:
-            return Action(cmd, "retreat", False)
-        if obs.gripper_width < self.part.grasp.width:
-            raise TrackLost(f"the part fell out of the hand and the fingers did not open again "
-                            f"(measured opening {1e3 * obs.gripper_width:.1f} mm)")
-        self._reset_table(obs)
-        self._picked = True
-        return Action(cmd, "retreat", False)
-
     def _act(self, obs: Observation) -> Action:
-        if self.phase == "retreat":
+        if self.phase == "go_home":
             return self._step_retreat(obs)
         if self.phase == "put_down":
             return self._step_put_down(obs)

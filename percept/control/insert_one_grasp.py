@@ -41,7 +41,13 @@ class GraspConfig:
     this speed (m/s) down to 0 (full squeeze) while closing; 0: command 0 at once (the
     force-limited finger servo then slams the pads shut in one control period, which threw
     a gear 5-10 mm up and lost it). lift_m: lift after closing (m). n_yaw: yaw hypotheses
-    of the table initialisation (evenly spaced over 360 deg)."""
+    of the table initialisation (evenly spaced over 360 deg). hold_below_m: our addition;
+    > 0: the close ends at, and the lift holds, an opening this far below the part's grasp
+    width instead of 0 (fully shut). The finger servo saturates at its force limit either
+    way while the part is between the pads (in this world 30 N at 10 mm of error), so the
+    squeeze is the same; but when the part leaves the grasp the fingers stop there instead
+    of slamming shut: in Table I's gear episode 0 they crossed each other (-16 mm) and
+    locked, and no re-pick could open them. 0: fully shut (the old behaviour)."""
 
     approach_m: float = 0.06
     open_margin_m: float = 0.03
@@ -53,10 +59,13 @@ class GraspConfig:
     v_close: float = 0.1
     lift_m: float = 0.06
     n_yaw: int = 12
+    hold_below_m: float = 0.0
 
     def __post_init__(self) -> None:
         if min(self.approach_m, self.v_free, self.v_descend, self.w_free, self.close_s, self.lift_m) <= 0:
             raise ValueError("GraspConfig: approach_m, speeds, close_s and lift_m must be > 0")
+        if self.hold_below_m < 0:
+            raise ValueError(f"GraspConfig: hold_below_m must be >= 0, got {self.hold_below_m}")
         if self.v_close < 0:
             raise ValueError(f"GraspConfig: v_close must be >= 0, got {self.v_close}")
 
@@ -108,6 +117,7 @@ class TableGrasp:
         self.T_lift = self.T_grasp.copy()
         self.T_lift[2, 3] += cfg.lift_m
         self.open = min(cfg.max_open_m, width + cfg.open_margin_m)
+        self.shut = max(0.0, width - cfg.hold_below_m) if cfg.hold_below_m > 0 else 0.0  # the closed command
         self.setpoint = np.asarray(T_BE0, float).copy()
         self.phase = "approach_grasp"
         self._closed_at: float | None = None
@@ -135,10 +145,10 @@ class TableGrasp:
             dt = obs.t - self._closed_at
             if dt >= c.close_s:
                 self.phase = "lift"
-            width = max(0.0, self.open - c.v_close * dt) if c.v_close > 0 and dt < c.close_s else 0.0
+            width = max(self.shut, self.open - c.v_close * dt) if c.v_close > 0 and dt < c.close_s else self.shut
             return Command(self.setpoint, width), False
         self.setpoint = step_toward(self.setpoint, self.T_lift, self.dt, c.v_descend, c.w_free)
-        return Command(self.setpoint, 0.0), reached(self.setpoint, self.T_lift, 1e-9, 1e-9)
+        return Command(self.setpoint, self.shut), reached(self.setpoint, self.T_lift, 1e-9, 1e-9)
 
 
 

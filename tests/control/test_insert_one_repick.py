@@ -77,7 +77,7 @@ def _controller(params: dict):
 def test_a_track_lost_with_the_fingers_shut_on_nothing_starts_the_repick():
     ctrl, T = _controller({"repick": {"max_repicks": 1}})
     act = ctrl.act(_obs(5.95, T, -0.014))
-    assert act.phase == "retreat" and ctrl.phase == "retreat" and not ctrl.held
+    assert act.phase == "go_home" and ctrl.phase == "go_home" and not ctrl.held
     assert ctrl.trace()["repick"] == [1.0] and ctrl.trace()["repick_t_s"] == [5.95]
     assert act.command.gripper == pytest.approx(ctrl.part.grasp.width + 0.03)  # open as for a pick
 
@@ -98,7 +98,7 @@ def test_the_pick_runs_the_full_tracker_schedule_and_the_alignment_the_depth_fin
     for name in ("insert_one", "insert_one_wo_ics", "insert_one_dc"):
         p = Catalog().controller(name).params
         assert p["pick_tracker"] == {"depth_only_final": 0} and p["tracker"]["depth_only_final"] == 2
-        assert p["repick"]["max_repicks"] == 1
+        assert p["repick"]["max_repicks"] == 1 and p["grasp"]["hold_below_m"] == pytest.approx(0.015)
 
 
 def _table1(task: str, perturb: str, episode: int, params: dict | None = None) -> dict:
@@ -139,5 +139,36 @@ def test_a_gear_knocked_out_of_the_hand_is_found_on_the_table_and_picked_again()
     rec = _table1("spur_gear_shaft", "gear_knock", 9)
     assert rec["trace"]["repick"] == [1.0]
     phases = [p for _, p in rec["phases"]]
-    assert "retreat" in phases and phases.count("descend_grasp") == 2
+    assert "go_home" in phases and phases.count("descend_grasp") == 2
     assert rec["success"], rec["failure"]
+
+
+def test_the_pick_holds_below_the_part_instead_of_shut_when_asked():
+    """``hold_below_m``: the close ends at, and the lift holds, the part's width less the
+    margin (the servo saturates at its force limit either way while the part is held)."""
+    from percept.control.insert_one_grasp import GraspConfig, TableGrasp
+
+    for below, shut in ((0.0, 0.0), (0.015, 0.064 - 0.015), (0.1, 0.0)):
+        g = TableGrasp(GraspConfig(hold_below_m=below), make_pose(t=[0.1, 0.0, 0.02]), 0.064, 0.05, np.eye(4))
+        g.phase, g._closed_at = "close", 0.0
+        widths = [g.step(_obs(t, np.eye(4), 0.064))[0].gripper for t in np.arange(0.0, 0.7, 0.05)]
+        assert min(widths) == pytest.approx(shut) and widths[-1] == pytest.approx(shut)
+        assert g.phase == "lift" and g.step(_obs(0.7, np.eye(4), 0.064))[0].gripper == pytest.approx(shut)
+    with pytest.raises(ValueError):
+        GraspConfig(hold_below_m=-0.001)
+
+
+@pytest.mark.slow
+def test_fingers_that_lose_a_knocked_gear_open_again_for_the_repick():
+    """Table I, gear, episode 0: the knock (7.9 / -8.8 mm, 9 deg) throws the gear ~20 cm.
+    Commanded fully shut, the fingers then crossed each other (-16 mm) and locked, so the
+    re-pick could not open them; holding 15 mm below the gear's width they stop at ~49 mm,
+    open, and the gear is found on the table and picked again (~50 s). (It landed upside
+    down; pushed fully onto the shaft it still fails the seat test, which knows no flip
+    symmetry: README.)"""
+    rec = _table1("spur_gear_shaft", "gear_knock", 0, {"grasp": {"hold_below_m": 0.0}})
+    assert "the fingers did not open again" in rec["failure"], rec["failure"]
+    rec = _table1("spur_gear_shaft", "gear_knock", 0)
+    assert rec["trace"]["repick"] == [1.0]
+    assert [p for _, p in rec["phases"]].count("descend_grasp") == 2
+    assert rec["trace"]["drop_mm"][0] > 1.5  # the search found the shaft
