@@ -90,7 +90,7 @@ class InsertOneConfig:
     down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`).
     pick_tracker: our addition, TrackerConfig overrides (on top of ``tracker``) while the
     part is found on the table and picked (phases ``locate`` and ``grasp``, the regrasp's
-    pick included); empty: ``tracker`` throughout. repick: our addition, off by default
+    pick and the polarity check after the lift included); empty: ``tracker`` throughout. repick: our addition, off by default
     (``max_repicks`` 0): a part whose track is lost while the fingers, commanded shut on
     it, have closed on nothing fell out of the hand: the hand opens, goes back to its start
     pose and the part is found on the table and picked again
@@ -334,7 +334,11 @@ class InsertOneBase(Recoveries):
             if not done:
                 return Action(cmd, self.pick.phase, False)
             self.setpoint = self.pick.setpoint.copy()
-            self.tracker.cfg = self._tracker_cfg  # the check as validated: the alignment's schedule
+            # The check refines its two hypotheses with the pick's schedule, the one the track
+            # followed: with the depth-final one it turned a correct track of Table I's plug
+            # adapter -45 deg episode 19 (kept 390 mm of summed error against 178 mm; with
+            # the pick's schedule 41 against 211, and 14 of 14 decided right, README).
+            self.tracker.cfg = self._pick_tracker_cfg
             if self.cfg.polarity_check and self.part.symmetry == 1 and not self._regrasped:
                 self._check_polarity(obs)
             self.phase = "align"
