@@ -176,3 +176,15 @@ def test_fingers_that_lose_a_knocked_gear_open_again_for_the_repick():
     assert rec["trace"]["repick"] == [1.0]
     assert [p for _, p in rec["phases"]].count("descend_grasp") == 2
     assert rec["trace"]["drop_mm"][0] > 1.5  # the search found the shaft
+
+
+@pytest.mark.slow
+def test_the_polarity_check_keeps_a_correct_plug_adapter_track():
+    """Table I, plug adapter at -45 deg, episode 19: the track was right after the lift
+    (0.5 deg); refining the two hypotheses with the depth-final schedule, the check preferred
+    the half-turned one (390 against 178 mm of summed depth error) and the part arrived
+    backwards (``timeout_sim``); with the pick's schedule it keeps it (41 against 211 mm) and
+    the part seats (~20 s)."""
+    rec = _table1("nema_1_15", "yaw_m45", 19)
+    assert rec["trace"]["polarity_turned"] == [0.0]
+    assert rec["success"], rec["failure"]
