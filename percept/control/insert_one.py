@@ -42,7 +42,9 @@ and for a polarised part ``polarity_turned`` (1: the track was turned half a tur
 ``polarity_error_mm`` (the kept and the turned hypothesis's summed depth errors); with the
 regrasp on, ``in_hand_depth_mm`` per check and ``regrasp`` (1 once the part was put down to
 be picked again, :mod:`percept.control.insert_one_regrasp`; phases ``carry``, ``put_down``,
-``release``, ``retreat``, then the table pick's).
+``release``, ``retreat``, then the table pick's); with the re-pick on, ``repick`` (the count)
+and ``repick_t_s`` once a part fell out of the hand (phase ``go_home``, then the table
+start's, :mod:`percept.control.insert_one_recover`).
 """
 from __future__ import annotations
 
