@@ -42,7 +42,9 @@ and for a polarised part ``polarity_turned`` (1: the track was turned half a tur
 ``polarity_error_mm`` (the kept and the turned hypothesis's summed depth errors); with the
 regrasp on, ``in_hand_depth_mm`` per check and ``regrasp`` (1 once the part was put down to
 be picked again, :mod:`percept.control.insert_one_regrasp`; phases ``carry``, ``put_down``,
-``release``, ``retreat``, then the table pick's).
+``release``, ``retreat``, then the table pick's); with the re-pick on, ``repick`` (the count)
+and ``repick_t_s`` once a part fell out of the hand (phase ``go_home``, then the table
+start's, :mod:`percept.control.insert_one_recover`).
 """
 from __future__ import annotations
 
@@ -52,17 +54,14 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller, shifted
 from percept.control.insert_one_align import Demo, direct_target, feedback_target, load_demo, pose_dist
-from percept.control.insert_one_grasp import GraspConfig, TableGrasp, grasp_pose, nearest_equivalent
-from percept.control.insert_one_regrasp import PutDown, RegraspConfig, in_hand_depth
+from percept.control.insert_one_grasp import GraspConfig, RepickConfig, TableGrasp, grasp_pose, nearest_equivalent, part_dropped
+from percept.control.insert_one_recover import Recoveries, TrackLost
+from percept.control.insert_one_regrasp import RegraspConfig
 from percept.control.insert_one_search import ImpedanceSearch, SearchConfig
 from percept.control.motion import reached, step_toward
 from percept.geometry.se3 import inv_pose, pose_error
 from percept.perception.tracker_polarity import PolarityConfig
 from percept.sim.observation import Command, Observation
-
-
-class TrackLost(RuntimeError):
-    """The tracker lost the object: the episode cannot go on."""
 
 
 @dataclass
@@ -90,7 +89,14 @@ class InsertOneConfig:
     (:func:`~percept.perception.tracker_polarity.check_polarity`); eq. 5 then turns the
     wrist as needed. regrasp: our addition, off by default (``depth_m`` 0): a part
     found (eq. 2, before eq. 5) sitting deeper between the fingers than demonstrated is put
-    down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`)."""
+    down on the table and picked again by eq. 3 (:mod:`percept.control.insert_one_regrasp`).
+    pick_tracker: our addition, TrackerConfig overrides (on top of ``tracker``) while the
+    part is found on the table and picked (phases ``locate`` and ``grasp``, the regrasp's
+    pick and the polarity check after the lift included); empty: ``tracker`` throughout. repick: our addition, off by default
+    (``max_repicks`` 0): a part whose track is lost while the fingers, commanded shut on
+    it, have closed on nothing fell out of the hand: the hand opens, goes back to its start
+    pose and the part is found on the table and picked again
+    (:class:`~percept.control.insert_one_grasp.Retreat`)."""
 
     checkpoint_params = ("demo",)
 
@@ -116,6 +122,8 @@ class InsertOneConfig:
     polarity_check: bool = True
     polarity: PolarityConfig = field(default_factory=PolarityConfig)
     regrasp: RegraspConfig = field(default_factory=RegraspConfig)
+    pick_tracker: dict = field(default_factory=dict)
+    repick: RepickConfig = field(default_factory=RepickConfig)
 
     def __post_init__(self) -> None:
         if self.max_iterations < 1 or self.init_updates < 1 or self.eps <= 0:
@@ -138,7 +146,7 @@ def _view_model(part):
     return _MODELS[key]
 
 
-class InsertOneBase:
+class InsertOneBase(Recoveries):
     """Shared alignment / finish logic; subclasses set ``feedback`` and ``finish``."""
 
     requires_oracle = False
@@ -165,7 +173,9 @@ class InsertOneBase:
         if self.demo.camera not in names:
             raise ValueError(f"{self.name}: the demo's camera {self.demo.camera!r} is not among cameras {names}")
         cams = [TrackerCamera(n, obs.calib[n].K, obs.calib[n].T_BC) for n in names]
-        self.tracker = Tracker(self.model, cams, TrackerConfig.from_dict(dict(self.cfg.tracker)))
+        self._tracker_cfg = TrackerConfig.from_dict(dict(self.cfg.tracker))
+        self._pick_tracker_cfg = TrackerConfig.from_dict({**dict(self.cfg.tracker), **dict(self.cfg.pick_tracker)})
+        self.tracker = Tracker(self.model, cams, self._tracker_cfg)
         self.T_BC = np.asarray(obs.calib[self.demo.camera].T_BC, float)
         self.up = self.demo.insertion_axis()
         self._trace = {"e_c": [], "e_c_trans_mm": []}
@@ -178,6 +188,9 @@ class InsertOneBase:
         self.script: ScriptedInsertion | None = None
         self.put_down: PutDown | None = None
         self._regrasped = False
+        self._T_BE_home = obs.T_BE.copy()
+        self.retreat = None  # the re-pick's Retreat, once a drop started it
+        self._repicks = 0
         on_table = self.cfg.start == "table" or (
             self.cfg.start == "auto" and obs.gripper_width > self.part.grasp.width + 0.005)
         self._picked = on_table  # the part was picked from the table in this episode
@@ -200,6 +213,7 @@ class InsertOneBase:
         from percept.perception.tracker_init import TableInitConfig, initialise_on_table
 
         self.phase = "locate"
+        self.tracker.cfg = self._pick_tracker_cfg
         res = initialise_on_table(self.tracker, obs.images, TableInitConfig(n_yaw=self.cfg.grasp.n_yaw))
         if res.status != "ok":
             raise TrackLost(f"the part was not found on the table (best score {res.score:.2f})")
@@ -216,7 +230,11 @@ class InsertOneBase:
         return {k: list(v) for k, v in self._trace.items()}
 
     def _track(self, obs: Observation) -> np.ndarray:
-        """Update the tracker on ``obs``; the object pose T_CO in the demo camera's frame."""
+        """Update the tracker on ``obs``; the object pose T_CO in the demo camera's frame.
+        While the part is found and picked the tracker runs with ``pick_tracker``: the
+        depth-only final searches lean on the few depth points the closing fingers leave
+        and lost a plug adapter during the lift (README, Insert-One)."""
+        self.tracker.cfg = self._pick_tracker_cfg if self.phase in ("locate", "grasp") else self._tracker_cfg
         if self.held:  # the part moves with the hand: predict by the hand's measured motion
             self.tracker.move(obs.T_BE @ inv_pose(self._T_BE_prev))
         self._T_BE_prev = obs.T_BE.copy()
@@ -283,46 +301,6 @@ class InsertOneBase:
         self.iteration += 1
         self._reached_at = None
 
-    def _needs_regrasp(self, obs: Observation, T_CO: np.ndarray) -> bool:
-        """At each alignment iteration until it has fired once: if the part sits more than
-        ``regrasp.depth_m`` deeper between the fingers than demonstrated, start putting it
-        down; the alignment then starts again from eq. 5 after the pick (trace
-        ``in_hand_depth_mm`` per check and ``regrasp`` 1 once it fired). Checked at every
-        iteration, not only before eq. 5: along its axis the held part is seen mostly by its
-        end faces, and three updates from the demonstrated grasp found 1.3 mm of a true 8.1 mm
-        (Table II, T_EO episode 11); it had converged by the next iteration. The in-hand pose
-        is eq. 2 with the hand placed in the camera by the robot's own motion since the demo,
-        so a wrong believed T_BC does not fake a depth."""
-        c = self.cfg.regrasp
-        if c.depth_m <= 0 or self._regrasped:
-            return False
-        T_EO = inv_pose(self.demo.predicted_T_CE(obs.T_BE)) @ T_CO
-        depth = in_hand_depth(T_EO, self.demo.T_EO_p)
-        self._trace.setdefault("in_hand_depth_mm", []).append(1e3 * depth)
-        if depth <= c.depth_m:
-            return False
-        self._regrasped, self.iteration = True, 0
-        self._trace["regrasp"] = [1.0]
-        R_up = self.demo.T_BE_p[:3, :3] @ self.demo.T_EO_p[:3, :3]
-        self.put_down = PutDown(c, self.setpoint, T_EO, R_up, self.part.grasp.width, self.k.dt)
-        self.phase = "put_down"
-        return True
-
-    def _step_put_down(self, obs: Observation) -> Action:
-        """One period of the put-down; once the hand is clear, the eq. 3 pick of the tracked part."""
-        self.held = self.put_down.held
-        self._track(obs)
-        cmd, done = self.put_down.step(obs)
-        self.setpoint = self.put_down.setpoint.copy()
-        if done:
-            T_BO = self.tracker.T_BO
-            if self.cfg.grasp_through_demo:
-                T_BO = self.demo.T_BC_demo() @ inv_pose(self.T_BC) @ T_BO
-            T_g = grasp_pose(T_BO, self.demo.T_EO_p, self.demo.T_BE_p[:3, :3], self.part.symmetry)
-            self.pick = TableGrasp(self.cfg.grasp, T_g, self.part.grasp.width, self.k.dt, self.setpoint)
-            self.held, self._picked, self.phase = False, True, "grasp"
-        return Action(cmd, self.put_down.phase, False)
-
     def _start_finish(self, obs: Observation) -> None:
         # The surface, as the TCP height at which the object would touch it: the demo held
         # the object clearance_m above it at the pose just aligned to.
@@ -338,6 +316,17 @@ class InsertOneBase:
             self._goal = shifted(self.setpoint, self.up, -(self.demo.clearance_m + self.part.insertion_depth))
 
     def act(self, obs: Observation) -> Action:
+        try:
+            return self._act(obs)
+        except TrackLost:
+            if not (self.held and self._repicks < self.cfg.repick.max_repicks
+                    and part_dropped(obs.gripper_width, self.part.grasp.width, self.cfg.repick)):
+                raise
+        return self._start_repick(obs)
+
+    def _act(self, obs: Observation) -> Action:
+        if self.phase == "go_home":
+            return self._step_retreat(obs)
         if self.phase == "put_down":
             return self._step_put_down(obs)
         if self.phase == "grasp":
@@ -347,6 +336,11 @@ class InsertOneBase:
             if not done:
                 return Action(cmd, self.pick.phase, False)
             self.setpoint = self.pick.setpoint.copy()
+            # The check refines its two hypotheses with the pick's schedule, the one the track
+            # followed: with the depth-final one it turned a correct track of Table I's plug
+            # adapter -45 deg episode 19 (kept 390 mm of summed error against 178 mm; with
+            # the pick's schedule 41 against 211, and 14 of 14 decided right, README).
+            self.tracker.cfg = self._pick_tracker_cfg
             if self.cfg.polarity_check and self.part.symmetry == 1 and not self._regrasped:
                 self._check_polarity(obs)
             self.phase = "align"
