@@ -51,7 +51,7 @@ from percept.control.motion import step_toward
 from percept.control.dlr_retreat import Retreat, RetreatPolicy
 from percept.control.path import TILT_AND_ALIGN_NO_YAW, AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
-from percept.geometry.so3 import rot_z, so3_exp
+from percept.geometry.so3 import rot_z, rotation_onto
 from percept.sim.observation import Command, Observation
 from percept.strict import ConfigError
 
@@ -394,13 +394,8 @@ class DlrParticleFilterController:
         smallest turn of the commanded orientation that does it, so the turn about the axis and
         the position stay commanded): the floor's push on a peg that sits tilted in the fingers
         can then stand it flat, as a compliant wrist would."""
-        z_cmd, z_meas = self.target[:3, 2], obs.T_BE[:3, 2]
-        axis = np.cross(z_cmd, z_meas)
-        s, c = float(np.linalg.norm(axis)), float(z_cmd @ z_meas)
-        if s < 1e-12:
-            return
         self.target = self.target.copy()
-        self.target[:3, :3] = so3_exp(axis / s * np.arctan2(s, c)) @ self.target[:3, :3]
+        self.target[:3, :3] = rotation_onto(self.target[:3, 2], obs.T_BE[:3, 2]) @ self.target[:3, :3]
 
     def _release_lateral(self, obs: Observation) -> None:
         """Zero the lateral spring force: the set-point's position across the hole axis = the

@@ -19,7 +19,7 @@ import numpy as np
 
 from percept.control.base import Action, ScriptConfig, ScriptedInsertion, TaskKnowledge, register_controller
 from percept.control.ea_ctfvs_bottleneck import load_bottleneck
-from percept.geometry.so3 import so3_exp
+from percept.geometry.so3 import rotation_onto
 from percept.sim.observation import Command, Observation
 
 DESCENDS = ("taught", "tool", "world")
@@ -28,11 +28,7 @@ DESCENDS = ("taught", "tool", "world")
 def turn_axis_about(T_BE: np.ndarray, axis: np.ndarray, pivot_E: np.ndarray) -> np.ndarray:
     """T_BE turned by the smallest rotation that takes its z axis onto the unit world ``axis``,
     about the point ``pivot_E`` (m, in E): that point stays where it is in the world."""
-    z = T_BE[:3, 2]
-    c = float(np.clip(z @ axis, -1.0, 1.0))
-    w = np.cross(z, axis)
-    s = float(np.linalg.norm(w))
-    R = np.eye(3) if s < 1e-12 else so3_exp(w / s * np.arctan2(s, c))
+    R = rotation_onto(T_BE[:3, 2], axis)
     p = T_BE[:3, :3] @ pivot_E + T_BE[:3, 3]
     out = T_BE.copy()
     out[:3, :3] = R @ T_BE[:3, :3]

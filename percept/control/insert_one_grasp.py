@@ -116,7 +116,7 @@ class TableGrasp:
         self.T_pre[2, 3] += cfg.approach_m
         self.T_lift = self.T_grasp.copy()
         self.T_lift[2, 3] += cfg.lift_m
-        self.open = min(cfg.max_open_m, width + cfg.open_margin_m)
+        self.open = open_width(cfg, width)
         self.shut = max(0.0, width - cfg.hold_below_m) if cfg.hold_below_m > 0 else 0.0  # the closed command
         self.setpoint = np.asarray(T_BE0, float).copy()
         self.phase = "approach_grasp"
@@ -150,6 +150,12 @@ class TableGrasp:
         self.setpoint = step_toward(self.setpoint, self.T_lift, self.dt, c.v_descend, c.w_free)
         return Command(self.setpoint, self.shut), reached(self.setpoint, self.T_lift, 1e-9, 1e-9)
 
+
+
+def open_width(cfg: GraspConfig, width: float) -> float:
+    """The opening (m) the fingers open to before a pick: ``open_margin_m`` wider than the
+    part's grasp ``width`` (m), at most ``max_open_m``."""
+    return min(cfg.max_open_m, width + cfg.open_margin_m)
 
 
 @dataclass

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from percept.control.base import Action
-from percept.control.insert_one_grasp import Retreat, TableGrasp, grasp_pose
+from percept.control.insert_one_grasp import Retreat, TableGrasp, grasp_pose, open_width
 from percept.control.insert_one_regrasp import PutDown, in_hand_depth
 from percept.geometry.se3 import inv_pose
 from percept.sim.observation import Observation
@@ -79,7 +79,7 @@ class Recoveries:
         self._repicks += 1
         self._trace["repick"] = [float(self._repicks)]
         self._trace.setdefault("repick_t_s", []).append(float(obs.t))
-        open_m = min(self.cfg.grasp.max_open_m, self.part.grasp.width + self.cfg.grasp.open_margin_m)
+        open_m = open_width(self.cfg.grasp, self.part.grasp.width)
         self.retreat = Retreat(self.cfg.repick, T_from, self._T_BE_home, open_m, self.k.dt)
         self.held, self.via, self.iteration, self.phase = False, None, 0, "go_home"
         return self._step_retreat(obs)

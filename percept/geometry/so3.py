@@ -38,6 +38,7 @@ __all__ = [
     "euler_xyz_to_mat",
     "mat_to_euler_xyz",
     "rotation_angle",
+    "rotation_onto",
     "orthonormalize",
 ]
 
@@ -304,6 +305,18 @@ def rotation_angle(R: np.ndarray) -> float:
     sin_t = float(np.linalg.norm(vee(R)))
     cos_t = 0.5 * (float(np.trace(R)) - 1.0)
     return float(np.arctan2(sin_t, cos_t))
+
+
+def rotation_onto(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(3, 3) the smallest rotation taking the unit vector ``a`` onto the unit vector ``b``
+    (about ``a x b``); the identity when they are parallel (also when antiparallel, where the
+    axis is undefined)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    w = np.cross(a, b)
+    s = float(np.linalg.norm(w))
+    if s < 1e-12:
+        return np.eye(3)
+    return so3_exp(w / s * np.arctan2(s, float(np.clip(a @ b, -1.0, 1.0))))
 
 
 def orthonormalize(M: np.ndarray) -> np.ndarray:

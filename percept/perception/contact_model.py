@@ -87,13 +87,11 @@ class ContactModel:
         self.voxmap, self.shell = voxmap, shell
         self.coarse_shell = coarse_shell or shell
         self.stiffness, self.d_t = float(stiffness), float(d_t)
-        # torque lever of each point's unit force about O: s_j x n_j (P, 3)
-        self._lever = np.cross(shell.points, shell.normals_in).astype(np.float32)
-        self._normals = shell.normals_in.astype(np.float32)
-        # per point: inward normal, its lever about O and the point itself (P, 9), so that the
-        # force, the torque and the centroid's numerator are one product with the penetrations
+        # per point: inward normal n_j, its torque lever about O s_j x n_j and the point s_j
+        # itself (P, 9), so that the force, the torque and the centroid's numerator are one
+        # product with the penetrations
         self._nlp = np.ascontiguousarray(np.concatenate(
-            [self._normals, self._lever, shell.points.astype(np.float32)], axis=1))
+            [shell.normals_in, np.cross(shell.points, shell.normals_in), shell.points], axis=1).astype(np.float32))
         self._lip = voxmap.lipschitz()
 
     @classmethod

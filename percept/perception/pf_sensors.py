@@ -83,11 +83,11 @@ def friction_cone_residual(wrench_v: np.ndarray, centroid: np.ndarray,
     mag = np.linalg.norm(fv, axis=1)
     touch = mag > 1e-9
     n = np.where(touch[:, None], fv / np.maximum(mag, 1e-12)[:, None], 0.0)
-    lam = np.maximum(n @ fm, 0.0) * touch
-    t = fm[None] - (n @ fm)[:, None] * n
-    t_mag = np.linalg.norm(t, axis=1)
-    t_e = t * np.minimum(1.0, mu * lam / np.maximum(t_mag, 1e-12))[:, None]
+    a = n @ fm  # the measured force along each normal (0 out of contact, where n = 0)
+    lam = np.maximum(a, 0.0)
+    t = fm[None] - a[:, None] * n
+    t_e = t * np.minimum(1.0, mu * lam / np.maximum(np.linalg.norm(t, axis=1), 1e-12))[:, None]
     r_force = fm[None] - lam[:, None] * n - t_e
-    r_normal = np.where(touch, lam - mag, 0.0)
+    r_normal = lam - mag  # 0 out of contact
     tau_pred = tv * (lam / np.maximum(mag, 1e-12))[:, None] + np.cross(centroid, t_e)
     return r_force, r_normal, tm[None] - tau_pred

@@ -211,3 +211,16 @@ def test_shape_errors():
         mat_to_quat(np.eye(2))
     with pytest.raises(ValueError, match="shape"):
         orthonormalize(np.eye(4))
+
+
+def test_rotation_onto_takes_a_onto_b_about_their_normal():
+    from percept.geometry.so3 import rotation_onto
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        R = rotation_onto(a, b)
+        n = np.cross(a, b)
+        assert np.allclose(R @ a, b) and np.allclose(R @ n, n) and np.allclose(R.T @ R, np.eye(3))
+    assert np.allclose(rotation_onto([0, 0, 1.0], [0, 0, 1.0]), np.eye(3))
