@@ -200,6 +200,39 @@ class ContactModel:
                 C[ids] = acc[:, 6:] / np.maximum(pen.sum(axis=1), np.float32(1e-12))[:, None]
         return ContactResult(distance, self.classify(distance), W, C)
 
+    def touching(self, T_BO: np.ndarray, p_BH: np.ndarray, direction: np.ndarray, R_BH: np.ndarray | None = None,
+                 span: float = 3e-3, cos_min: float = 0.5, tol: float = 1e-6) -> np.ndarray | None:
+        """The hole position ``p_BH - s u`` (3,) at which the rigid parts just touch: the
+        shell points that push the peg along ``u`` (unit ``direction`` (3,) in B, the measured
+        contact force on the peg; points whose inward normal in B is within 60 deg of it,
+        ``cos_min``) reach the receptacle's surface with no penetration. ``s`` in
+        [-span, span] m by bisection; None when those points' deepest penetration does not
+        change sign over the span (no contact that way, or a contact the shift cannot undo).
+        Free of the penalty stiffness: whatever depth explains a force in the model, a
+        rigid contact has none. Why only those points: along the floor's push the wall
+        points of a tight pair (0.1 mm clearance) stay where they are, and one of them
+        0.01 mm deep would keep the whole shift from ever touching."""
+        u = np.asarray(direction, float)
+        u = u / max(np.linalg.norm(u), 1e-12)
+        R_BO = np.asarray(T_BO, float)[:3, :3]
+        sel = self.shell.normals_in @ (R_BO.T @ u) >= cos_min
+        if not sel.any():
+            return None
+        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
+        pts_B = self.shell.points[sel] @ R_BO.T + np.asarray(T_BO, float)[:3, 3]
+        p0 = np.asarray(p_BH, float).reshape(3)
+
+        def depth(s: float) -> float:  # deepest penetration of the selected points, m
+            return float(-self.voxmap.lookup((pts_B - (p0 - s * u)) @ R_BH).min())
+
+        lo, hi = -span, span  # depth decreases with s: the hole moves away along -u
+        if not (depth(lo) > 0 >= depth(hi)):
+            return None
+        while hi - lo > tol:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if depth(mid) > 0 else (lo, mid)
+        return p0 - hi * u
+
     def invalid(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None) -> np.ndarray:
         """(N,) bool: candidates in the invalid class of eq. 2 (a penetration of at least
         d_t), the only question the bridge test asks. Coarse shell and the nearest voxel

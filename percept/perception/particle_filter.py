@@ -157,6 +157,11 @@ class FilterParams:
         return self.likelihood in ("visual_tactile", "tactile")
 
 
+#: Smallest measured contact force (N) that :attr:`StepReport.estimate_rigid` moves the
+#: estimate along (the wrist reads +-0.3 N in free motion).
+TOUCH_MIN_FORCE_N = 1.0
+
+
 @dataclass
 class StepReport:
     """What one filter step did (SI; spread is the weighted std per axis before resampling).
@@ -167,11 +172,13 @@ class StepReport:
     n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
     n_eff: effective sample size before resampling. ms: wall time of the step.
     estimate_rigid: (3,) the estimate of a rigid contact, beyond the seed: the weighted mean
-    minus the virtual penetration that explains the measured contact force, ``R_BO f_O / k`` (a
-    flat contact pressed with f sits f / k deep in the penalty model, so the mean hole lies that
-    far along the force: 18 N on the floor, 0.7 mm too high); = estimate without a wrench.
-    Reported only: followed by a path it would feed back (the set-point moves into the contact
-    by K_t / k of the force).
+    moved along the measured contact force until the peg points that carry that force just
+    touch the receptacle (:meth:`ContactModel.touching`): the penalty model explains a force
+    by a virtual penetration (18 N on the floor: 0.7 mm at k = 25000 N/m if only floor points
+    penetrate, deeper when shallow wall points dilute the mean), rigid parts have none. Where
+    no such shift exists within 3 mm (or the force is under ``TOUCH_MIN_FORCE_N``) it is the
+    mean minus ``R_BO f_O / k``; = estimate without a wrench. Reported only: followed by a
+    path it would feed back (the set-point moves into the contact by K_t / k of the force).
     """
 
     t: float
@@ -408,7 +415,9 @@ class ParticleFilter:
         est = mean[0::2].copy()
         rigid = est.copy()
         if tactile_used and wrench_O is not None:
-            rigid -= np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3] / self.model.stiffness
+            f_B = np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3]
+            touch = self.model.touching(T_BO, est, f_B, self.R_BH) if np.linalg.norm(f_B) >= TOUCH_MIN_FORCE_N else None
+            rigid = est - f_B / self.model.stiffness if touch is None else touch
         self.weights = w  # before resampling, for plots of the sample distribution
         idx = systematic_resample(w, self.rng)
         self.x = self.x[idx].copy()

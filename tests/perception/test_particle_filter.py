@@ -337,8 +337,9 @@ def test_feature_point_shifts_the_projection_the_blob_is_compared_with(pf_part, 
 
 
 def test_rigid_estimate_removes_the_virtual_penetration_of_the_measured_force(pf_part):
-    """StepReport.estimate_rigid: the weighted mean minus R_BO f_O / k (the depth a flat contact
-    pressed with f sits in the penalty model); the estimate and the samples stay where they are."""
+    """StepReport.estimate_rigid: where no shift along the force touches (the peg far above the
+    hole) the weighted mean minus R_BO f_O / k (the depth a flat contact pressed with f sits in
+    the penalty model); in contact the touching hole; the estimate and the samples stay."""
     hole = HOLE0 + [0.0, 0.0, 0.07]
     R = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # peg turned 90 deg about z
     T_BO = np.eye(4)
@@ -353,6 +354,17 @@ def test_rigid_estimate_removes_the_virtual_penetration_of_the_measured_force(pf
     assert np.allclose(rep.estimate_rigid, hole - R @ f_O[:3] / 25000.0)  # 0.8 mm down, 0.08 mm along -y
     rep = pf.step(0.4, T_BO, None)  # no wrench: nothing to remove
     assert np.allclose(rep.estimate_rigid, rep.estimate)
+    # seated and pressed on the floor with the samples 1 mm too high and 0.2 mm aside (wall
+    # points penetrate too): moved back until the peg's floor-side points touch, the true floor
+    # within 0.05 mm (f / k leaves 0.5 mm: the wall points dilute the penalty force)
+    T_seat = T_BO.copy()
+    T_seat[:3, 3] = hole + np.asarray(pf_part.T_HO_seated, float)[:3, 3]
+    high = hole + [2e-4, 0.0, 1e-3]
+    pf.initialise(np.array([high] * 8))
+    f_seat = pf.model.evaluate(T_seat, high[None]).wrench[0]
+    rep = pf.step(0.6, T_seat, f_seat)
+    assert abs(rep.estimate[2] - high[2]) < 1e-9 and abs(rep.estimate_rigid[2] - hole[2]) < 0.05e-3
+    assert (high - T_seat[:3, :3] @ f_seat[:3] / 25000.0)[2] - hole[2] > 0.4e-3
 
 
 def test_friction_cone_residual_explains_friction_and_nothing_more():
