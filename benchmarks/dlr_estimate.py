@@ -9,7 +9,11 @@ table origin, ``z_H_mm`` above the table top: 70 mm for the DLR blocks) and, for
 for at most 100 mm). Prints one JSON object per (task, perturbation): episodes, successes,
 and the final estimate error (Euclidean, mm) min / max / mean, also of its lateral (xy) and
 z parts, over all episodes and over the successful ones, of the weighted mean and (``rigid_*``,
-when the trace has ``est_rigid_*``) of the rigid-contact estimate; and the median filter step time (ms)
+when the trace has ``est_rigid_*``) of the rigid-contact estimate; with the traces of
+``benchmarks/dlr_eval_grasp.py`` also ``slip_successful`` (the true in-hand offset of the peg
+tip, world: no likelihood sees it) and ``rigid_held_successful`` (the rigid estimate's error
+relative to the peg as held, i.e. plus that offset: what the filter itself gets wrong); and
+the median filter step time (ms)
 once the peg is past the fifth path frame (near or in contact; wall time of the eval machine).
 """
 from __future__ import annotations
@@ -43,7 +47,11 @@ def main() -> None:
         est = np.array([tr["est_x_mm"][-1], tr["est_y_mm"][-1], tr["est_z_mm"][-1]])
         # the rigid-contact estimate (weighted mean minus the virtual penetration f / k), if traced
         rig = np.array([tr[f"est_rigid_{a}_mm"][-1] for a in "xyz"]) if "est_rigid_x_mm" in tr else np.full(3, np.nan)
-        rows[(r["task"], r["perturbation"])].append((bool(r["success"]), est - truth, rig - truth))
+        # the error of the estimate relative to the peg as the filter believes it held: the true
+        # in-hand offset s (world, from benchmarks/dlr_eval_grasp.py) puts a perfect filter at
+        # truth - s, so est - truth + s is what the filter itself gets wrong
+        slip = np.array([tr[f"slip_{a}_mm"][-1] for a in "xyz"]) if "slip_x_mm" in tr else np.full(3, np.nan)
+        rows[(r["task"], r["perturbation"])].append((bool(r["success"]), est - truth, rig - truth, rig - truth + slip, slip))
         # filter step times once the peg is on the path past its first frames (in or near contact)
         ms = np.array(tr["filter_ms"])[np.nan_to_num(np.array(tr["path_index"]), nan=-1) >= 5]
         times[(r["task"], r["perturbation"])].extend(ms[::4].tolist())  # one per filter step
@@ -57,10 +65,12 @@ def main() -> None:
             n, lat = np.linalg.norm(e, axis=1), np.linalg.norm(e[:, :2], axis=1)
             return {"n": len(e), "min": float(n.min()), "max": float(n.max()), "mean": float(n.mean()),
                     "lateral_mean": float(lat.mean()), "z_mean": float(e[:, 2].mean())}
-        out[f"{task}/{pert}"] = {"episodes": len(v), "successes": sum(s for s, _, _ in v),
-                                 "all": stats([e for _, e, _ in v]), "successful": stats([e for s, e, _ in v if s]),
-                                 "rigid_all": stats([e for _, _, e in v]),
-                                 "rigid_successful": stats([e for s, _, e in v if s]),
+        out[f"{task}/{pert}"] = {"episodes": len(v), "successes": sum(s[0] for s in v),
+                                 "all": stats([e[1] for e in v]), "successful": stats([e[1] for e in v if e[0]]),
+                                 "rigid_all": stats([e[2] for e in v]),
+                                 "rigid_successful": stats([e[2] for e in v if e[0]]),
+                                 "rigid_held_successful": stats([e[3] for e in v if e[0]]),
+                                 "slip_successful": stats([e[4] for e in v if e[0]]),
                                  "filter_ms_median_on_path": float(np.median(times[(task, pert)])) if times[(task, pert)] else None}
     print(json.dumps(out, indent=1))
 
