@@ -8,7 +8,8 @@ Seated means, all at once (SI units):
 * in-plane (dx, dy, yaw) where the rigid outlines of peg and hole overlap by at most
   :data:`FIT_TOL` (:func:`percept.sim.parts.mating.overlap_depth`), so no seated pose
   needs the soft contacts' interpenetration. Symmetry needs no special case: a square
-  peg turned 90 degrees fits its outline.
+  peg turned 90 degrees fits its outline. A part that is the same solid turned over (a
+  plain spur gear, ``PartPair.flip``) is judged the way up it lies (:func:`upright`).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ RATED_PENETRATION = 0.05e-3
 FIT_TOL = 0.02e-3
 
 __all__ = ["FIT_TOL", "RATED_PENETRATION", "SEAT_DEPTH_TOL", "final_errors", "in_plane_error", "is_seated",
-           "penetration_limit", "rotation_error", "seat_errors"]
+           "penetration_limit", "rotation_error", "seat_errors", "upright"]
 
 
 def penetration_limit(part: PartPair) -> float:
@@ -37,9 +38,22 @@ def penetration_limit(part: PartPair) -> float:
     return min(2 * RATED_PENETRATION, 0.5 * part.clearance)
 
 
+def upright(part: PartPair, T_HO: np.ndarray) -> np.ndarray:
+    """``T_HO``, or for a part the same either way up (``part.flip``) the equivalent pose
+    ``T_HO @ flip`` when that one stands closer to the seated orientation: every error below
+    is taken against the way up the object actually lies."""
+    T_HO = np.asarray(T_HO, float)
+    if part.flip is None:
+        return T_HO
+    T_alt = T_HO @ np.asarray(part.flip, float)
+    R_seat = np.asarray(part.T_HO_seated, float)[:3, :3]
+    # (R_seat^T R)[2, 2]: cosine of the tilt against the seated axis
+    return T_alt if (R_seat.T @ T_alt[:3, :3])[2, 2] > (R_seat.T @ T_HO[:3, :3])[2, 2] else T_HO
+
+
 def in_plane_error(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float]:
     """(dx m, dy m, yaw rad, not reduced by symmetry) of the object against its seated pose."""
-    T_err = inv_pose(part.T_HO_seated) @ T_HO
+    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)
     R = T_err[:3, :3]
     return float(T_err[0, 3]), float(T_err[1, 3]), float(np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1]))
 
@@ -47,7 +61,7 @@ def in_plane_error(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, floa
 def seat_errors(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float, float]:
     """(depth_remaining m, lateral m, tilt rad, yaw rad) of ``T_HO`` against the seated pose;
     yaw modulo the part's symmetry (0 for round pairs)."""
-    T_err = inv_pose(part.T_HO_seated) @ T_HO  # object pose in the seated-object frame
+    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)  # object pose in the seated-object frame
     depth_remaining = float(T_err[2, 3])
     lateral = float(np.hypot(T_err[0, 3], T_err[1, 3]))
     R = T_err[:3, :3]
@@ -66,7 +80,7 @@ def rotation_error(part: PartPair, T_HO: np.ndarray) -> float:
     the part's symmetry about H's z: the smallest angle over the ``symmetry`` equivalent
     seated orientations (n-fold: turns of 2 pi k / n about z). Round parts (symmetry 0)
     count only the tilt; polarised parts (symmetry 1) the full rotation."""
-    T_err = inv_pose(part.T_HO_seated) @ T_HO
+    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)
     R = T_err[:3, :3]
     n = int(part.symmetry)
     if n < 0:
@@ -82,7 +96,7 @@ def final_errors(part: PartPair, T_HO: np.ndarray) -> dict[str, float]:
     (:func:`rotation_error`), lateral_err_mm, depth_remaining_mm, tilt_err_deg, yaw_err_deg
     (:func:`seat_errors`) and insertion_depth_mm (how far the object is in)."""
     depth, lateral, tilt, yaw = seat_errors(part, T_HO)
-    T_err = inv_pose(part.T_HO_seated) @ T_HO
+    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)
     return {
         "pos_err_mm": 1e3 * float(np.linalg.norm(T_err[:3, 3])),
         "rot_err_deg": float(np.rad2deg(rotation_error(part, T_HO))),

@@ -210,3 +210,17 @@ def test_guard_flags_soft_contacts():
         assert info.physics_violation
     finally:
         env.close()
+
+
+def test_gear_turned_over_in_the_hand_still_seats(parts):
+    """The spur gear held upside down (turned about its mid-face: the same solid where the upright
+    gear was, O now on the top face) pressed onto the shaft lands on its other face and is
+    seated, as rigid parts would be; the success test judges it the way up it lies."""
+    from percept.geometry.se3 import inv_pose
+
+    part = parts["spur_gear_shaft"]
+    T_EO = inv_pose(np.asarray(part.grasp.T_OG, float))
+    F = np.asarray(part.flip, float)
+    r = press_down("spur_gear_shaft", max_force=30.0, in_hand=T_EO @ F @ inv_pose(T_EO))
+    assert r.seated and r.tilt_error < 1e-3 and r.depth_remaining < 0.2e-3, r
+    assert r.max_penetration < _rated(part), r

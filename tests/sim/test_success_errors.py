@@ -63,3 +63,26 @@ def test_runner_uses_the_sim_metric(square):
 
     T = _posed(square, rot_z(np.deg2rad(100)), (0.001, 0.0, 0.0))
     assert runner.final_errors(square, T) == final_errors(square, T)
+
+
+def test_gear_is_seated_either_way_up_and_nothing_else_upside_down():
+    """PartPair.flip: the plain spur gear turned over is the same solid, so seated on its other
+    face it is seated (errors zero); 1 mm high or 2 deg tilted that way up it is not; every
+    part without a flip is never seated upside down."""
+    from percept.geometry.se3 import inv_pose
+    from percept.sim.parts import part_names
+    from percept.sim.success import is_seated, upright
+
+    gear = make_part("spur_gear_shaft")
+    F = np.asarray(gear.flip)
+    over = gear.T_HO_seated @ inv_pose(F)  # O on the top face, z down: the same solid where a seated gear is
+    assert over[2, 2] < -0.999 and is_seated(gear, over)
+    assert np.allclose(upright(gear, over), gear.T_HO_seated)
+    e = final_errors(gear, over)
+    assert e["pos_err_mm"] == pytest.approx(0, abs=1e-9) and e["rot_err_deg"] == pytest.approx(0, abs=1e-6)
+    assert not is_seated(gear, over @ make_pose(t=[0.0, 0.0, -1e-3]))  # O's z points down: 1 mm high
+    assert not is_seated(gear, gear.T_HO_seated @ make_pose(rot_x(np.deg2rad(2.0))) @ inv_pose(F))
+    for name in part_names():
+        part = make_part(name)
+        if part.flip is None:
+            assert not is_seated(part, part.T_HO_seated @ make_pose(rot_x(np.pi))), name

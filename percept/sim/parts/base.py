@@ -168,6 +168,10 @@ class PartPair:
       limits :attr:`lateral_limit` and :attr:`yaw_limit` are reported from the same outlines.
     footprint: (2,) half extents in x, y of the receptacle on the table (m).
     mating: rigid 2-D outlines of peg and hole (:class:`Mating`) for the success test.
+    flip: (4, 4) or None, a pose T_OO' of the object onto itself with its z axis reversed,
+      for an object that is the same solid turned over (a plain spur gear: both faces flat,
+      its bore straight through); the success test then accepts it seated either way up.
+      None (every other part): upside down is never seated.
     """
 
     name: str
@@ -184,6 +188,7 @@ class PartPair:
     params: dict = field(default_factory=dict)
     notes: str = ""
     mating: Mating | None = None
+    flip: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for key in ("hole_centre", "hole_axis", "corner0", "corner1", "corner2", "corner3"):
@@ -193,6 +198,11 @@ class PartPair:
             raise PartError(f"part {self.name!r}: negative clearance {self.clearance}")
         if self.insertion_depth <= 0:
             raise PartError(f"part {self.name!r}: insertion_depth must be > 0")
+        if self.flip is not None:
+            F = np.asarray(self.flip, float)
+            if F.shape != (4, 4) or not np.allclose(F[:3, :3] @ F[:3, :3].T, np.eye(3), atol=1e-9) \
+                    or not F[2, 2] < -0.999:
+                raise PartError(f"part {self.name!r}: flip must be a (4, 4) pose that turns O's z over")
 
     @functools.cached_property
     def _limits(self) -> tuple[float, float]:

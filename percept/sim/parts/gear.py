@@ -9,7 +9,8 @@ Here the roles are reversed: the **object** is the gear, whose bore is a ring of
 16 box staves (as a hole always is); the **receptacle** is the shaft, a cylinder
 with its 1 mm entry chamfer as a convex frustum at its tip (the chamfer lives on
 whichever part is the peg). H is at the centre of the shaft's top face, O at the
-centre of the gear's bottom face. The bore is round, so symmetry is 0. The teeth
+centre of the gear's bottom face. The bore is round, so symmetry is 0; the gear is the same
+solid either way up (``PartPair.flip``), so it is seated on either face. The teeth
 are visual (involute flanks); for collision the web and rim are 16 convex
 annular sectors out to the tip circle, where the fingers grip it.
 """
@@ -158,4 +159,14 @@ def spur_gear_shaft(
                 "root_diameter": 2 * rf, "face_width": face_width, "bore_diameter": bore_diameter,
                 "shaft_diameter": shaft_diameter, "shaft_length": shaft_length, "chamfer": chamfer},
         notes="Misumi GEABDM2.0-30-20 spur gear onto a 14.6 mm shaft (Insert-One)",
+        # turned over about x at mid-face the gear is the same solid (flat faces, straight bore;
+        # the bore staves' 0.1 mm seat relief aside, which only changes which faces land)
+        flip=_flip_over(face_width),
     )
+
+
+def _flip_over(face_width: float) -> np.ndarray:
+    """T_OO': the gear turned 180 deg about the x axis through its mid-face (O' at the top face)."""
+    F = np.diag([1.0, -1.0, -1.0, 1.0])
+    F[2, 3] = face_width
+    return F
