@@ -51,7 +51,7 @@ from percept.control.motion import step_toward
 from percept.control.dlr_retreat import Retreat, RetreatPolicy
 from percept.control.path import TILT_AND_ALIGN_NO_YAW, AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
-from percept.geometry.so3 import rot_z, rotation_onto
+from percept.geometry.so3 import rot_z
 from percept.sim.observation import Command, Observation
 from percept.strict import ConfigError
 
@@ -83,12 +83,19 @@ class DlrConfig:
     estimated floor); stall_s: at rest on the last segment this long but higher: ends as
     "stalled". release_lateral: while settling on the floor, the set-point's position across the
     hole axis follows the measured TCP (no lateral spring force, so no moment that keeps the peg
-    standing tilted on its edge; the rotational spring uprights it). release_tilt: while settling
-    on the floor, the set-point's tool axis follows the measured hand's too (no tilting spring
-    torque; its turn about the axis stays commanded), so the floor's push can stand flat a peg
-    that sits tilted in the fingers, as a compliant wrist would (our addition: a round peg in
-    the square hole stood 0.3-0.7 deg tilted on its edge, 0.2-0.4 mm short; released from
-    release_in_hole_mm on instead: 8/10 round / round static episodes against 9/10).
+    standing tilted on its edge; the rotational spring uprights it). settle_tilt_stiffness: while
+    settling on the floor, the rotational stiffness about the tool x and y axes, Nm/rad (None:
+    stiffness_r's), so the floor's push can stand flat a peg that sits tilted in the fingers, as
+    a compliant wrist would (our addition: with 300 Nm/rad a round peg in the square hole stood
+    0.3-0.7 deg tilted on its edge, 0.2-0.4 mm short). Not zero: pushing down a lever L with
+    force F buckles a wrist softer than F L (18 N x 0.1 m = 1.8 Nm/rad); the earlier release
+    (the set-point's axis following the measured hand's, no tilting spring at all) let the hand
+    turn about the held peg at 1.4 deg/s under the push, and with a 70 N grip it dragged a round
+    peg in the square hole 2-3 deg over. 10 Nm/rad is five times F L, and the edge's 0.6 Nm
+    (16 N at the 39 mm radius) still turns the hand 3 deg.
+    settle_overlay: keep the oscillation overlay while settling on the floor (at rest within
+    depth_tol_mm of it). Off (our addition): the wiggle is there to pass friction on the way
+    in; on the floor its 0.5 Nm torque only rocks the peg the settling waits for.
     release_in_hole_mm: on the
     last path segment, once the tip is this far below the estimated opening, the same lateral
     release holds for the rest of the descent (None: only on the floor): in the hole the walls
@@ -144,8 +151,9 @@ class DlrConfig:
     init_timeout_s: float = 2.0
     settle_s: float = 2.0
     release_lateral: bool = True
-    release_tilt: bool = True
+    settle_tilt_stiffness: float | None = 10.0
     release_in_hole_mm: float | None = 5.0
+    settle_overlay: bool = False
     depth_tol_mm: float = 5.0
     stall_s: float = 5.0
     stop_speed: float = 0.001
@@ -177,7 +185,7 @@ class DlrConfig:
             raise ConfigError(f"dlr_pf.retreat_after_s must be > 0 or null, got {self.retreat_after_s}")
         if self.friction_mu is not None and not self.friction_mu >= 0:
             raise ConfigError(f"dlr_pf.friction_mu must be >= 0 or null, got {self.friction_mu}")
-        for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm"):
+        for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm", "settle_tilt_stiffness"):
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")
@@ -350,6 +358,7 @@ class DlrParticleFilterController:
             if end is not None:
                 phase, done = end, True
         self.n_act += 1
+        settling = False
         if not done and self.n_filter >= c.start_step:
             retreating = self.retreat is not None and self.retreat.active
             final = self.executor.index >= self.final_start and not retreating
@@ -368,8 +377,7 @@ class DlrParticleFilterController:
                 at_floor = self._tip_H(obs)[2] <= -self.part.insertion_depth + 1e-3 * c.depth_tol_mm
                 if at_floor and c.release_lateral:
                     self._release_lateral(obs)
-                if at_floor and c.release_tilt:
-                    self._release_tilt(obs)
+                settling = at_floor
                 if at_floor and still >= c.settle_s:
                     phase, done = "done", True
                 elif still >= c.stall_s:
@@ -380,22 +388,18 @@ class DlrParticleFilterController:
             self._trace[k].append(self.last[k])
         t_mid = obs.t + 0.5 * self.dt
         R = obs.T_BE[:3, :3]
-        cmd = Command(self.target.copy(), 0.0, stiffness_t=c.stiffness_t, stiffness_r=c.stiffness_r,
-                      force=_wave(c.force_amp, c.force_freq, t_mid),
-                      torque=R @ _wave(c.torque_amp, c.torque_freq, t_mid), compliance_centre=self.centre_E)
+        wiggle = 0.0 if settling and not c.settle_overlay else 1.0
+        k_r = c.stiffness_r
+        if settling and c.settle_tilt_stiffness is not None:
+            k_r = (c.settle_tilt_stiffness, c.settle_tilt_stiffness, c.stiffness_r[2])
+        cmd = Command(self.target.copy(), 0.0, stiffness_t=c.stiffness_t, stiffness_r=k_r,
+                      force=wiggle * _wave(c.force_amp, c.force_freq, t_mid),
+                      torque=wiggle * (R @ _wave(c.torque_amp, c.torque_freq, t_mid)), compliance_centre=self.centre_E)
         return Action(cmd, phase, done)
 
     def _tip_H(self, obs: Observation) -> np.ndarray:
         """(3,) the measured peg tip relative to the estimated hole origin, hole axes (m)."""
         return self.R_BH.T @ ((obs.T_BE @ self.T_EO)[:3, 3] - self.estimate())
-
-    def _release_tilt(self, obs: Observation) -> None:
-        """Zero the tilting spring torque: the set-point's tool axis = the measured hand's (the
-        smallest turn of the commanded orientation that does it, so the turn about the axis and
-        the position stay commanded): the floor's push on a peg that sits tilted in the fingers
-        can then stand it flat, as a compliant wrist would."""
-        self.target = self.target.copy()
-        self.target[:3, :3] = rotation_onto(self.target[:3, 2], obs.T_BE[:3, 2]) @ self.target[:3, :3]
 
     def _release_lateral(self, obs: Observation) -> None:
         """Zero the lateral spring force: the set-point's position across the hole axis = the

@@ -82,27 +82,6 @@ def test_lateral_release_keeps_the_axial_set_point_and_orientation(knowledge):
     assert np.allclose(ctrl.target[:3, :3], R)
 
 
-def test_tilt_release_takes_the_measured_tool_axis_and_keeps_the_turn_and_position(knowledge):
-    """_release_tilt (on the floor, release_tilt): the set-point's tool axis becomes the measured
-    hand's; its turn about that axis and its position stay commanded."""
-    from percept.geometry.so3 import rot_x, rot_y, rot_z
-
-    ctrl = make_controller("dlr_pf", knowledge, {"release_tilt": True})
-    ctrl.reset(_obs(0.0, np.zeros((120, 160, 3), np.uint8)))
-    R_cmd = rot_z(0.7)
-    ctrl.target = make_pose(R_cmd, [0.010, -0.004, 0.030])
-    obs = _obs(0.0, np.zeros((120, 160, 3), np.uint8))
-    R_meas = rot_x(np.deg2rad(0.6)) @ rot_y(np.deg2rad(-0.3)) @ rot_z(0.5)
-    obs.T_BE = make_pose(R_meas, [0.012, -0.001, 0.045])
-    ctrl._release_tilt(obs)
-    R = ctrl.target[:3, :3]
-    assert np.allclose(R[:, 2], R_meas[:, 2], atol=1e-9)  # the measured tilt
-    assert np.allclose(ctrl.target[:3, 3], [0.010, -0.004, 0.030])
-    # the commanded turn about the axis: x stays within the tilt's size of the commanded x
-    assert np.degrees(np.arccos(np.clip(R[:, 0] @ R_cmd[:, 0], -1, 1))) < 0.7
-    assert np.allclose(R.T @ R, np.eye(3), atol=1e-9)
-
-
 def test_commands_carry_the_compliance_centre_at_the_peg_tip(knowledge):
     """compliance_centre "tip" (default): every Command puts the translational stiffness at the
     held peg's tip (O's origin in E, nominal grasp); "tcp" leaves it at the TCP (None)."""
@@ -145,3 +124,32 @@ def test_the_filter_gets_the_friction_cone_comparison(knowledge):
         ctrl.reset(_obs(0.0, blank))
         p = ctrl._filter(_obs(0.0, blank)).params
         assert p.friction_mu == mu and p.sigma_force == 2.0 and p.sigma_normal == 8.0
+
+
+@pytest.mark.parametrize("keep", [False, True])
+def test_settling_on_the_floor_stops_the_overlay_and_softens_the_tilt(knowledge, keep, monkeypatch):
+    """At rest on the last segment within depth_tol_mm of the estimated floor the Command
+    carries no oscillation force or torque (settle_overlay off, the default) and the tilting
+    stiffness settle_tilt_stiffness (10 Nm/rad about tool x, y; z keeps its 50); on the way
+    there (tip 10 mm higher) the overlay and Table 1's 300/300/50 hold. settle_overlay true and
+    settle_tilt_stiffness null keep both on the floor too."""
+    blank = np.zeros((120, 160, 3), np.uint8)
+    params = {"settle_overlay": keep} if not keep else {"settle_overlay": True, "settle_tilt_stiffness": None}
+    ctrl = make_controller("dlr_pf", knowledge, params)
+    ctrl.reset(_obs(0.0, blank))
+    monkeypatch.setattr(ctrl, "_filter_step", lambda obs: None)  # the filter and path are not the question
+    ctrl.n_filter, ctrl.goal = ctrl.cfg.start_step, ctrl.target.copy()
+    ctrl.executor.index = ctrl.final_start
+    depth = knowledge.part.insertion_depth
+    for tip_z, wiggles in ((-depth + 0.010, True), (-depth + 0.001, keep)):
+        monkeypatch.setattr(ctrl, "_tip_H", lambda obs, z=tip_z: np.array([0.0, 0.0, z]))
+        peak = 0.0
+        for k in range(12):  # 0.6 s: the overlay's 1.4-2 Hz waves are well away from zero
+            obs = _obs(0.3 + 0.05 * k, blank)
+            ctrl._z_prev = float(ctrl.up @ obs.T_BE[:3, 3])  # at rest
+            cmd = ctrl.act(obs).command
+            peak = max(peak, np.abs(cmd.force).max(), np.abs(cmd.torque).max())
+        assert (peak > 0.2) == wiggles, (tip_z, peak)
+        assert np.allclose(cmd.stiffness_r, (300.0, 300.0, 50.0) if wiggles else (10.0, 10.0, 50.0))
+    with pytest.raises(ConfigError, match="settle_tilt_stiffness"):
+        make_controller("dlr_pf", knowledge, {"settle_tilt_stiffness": 0.0})
