@@ -200,38 +200,45 @@ class ContactModel:
                 C[ids] = acc[:, 6:] / np.maximum(pen.sum(axis=1), np.float32(1e-12))[:, None]
         return ContactResult(distance, self.classify(distance), W, C)
 
-    def touching(self, T_BO: np.ndarray, p_BH: np.ndarray, direction: np.ndarray, R_BH: np.ndarray | None = None,
-                 span: float = 3e-3, cos_min: float = 0.5, tol: float = 1e-6) -> np.ndarray | None:
-        """The hole position ``p_BH - s u`` (3,) at which the rigid parts just touch: the
-        shell points that push the peg along ``u`` (unit ``direction`` (3,) in B, the measured
-        contact force on the peg; points whose inward normal in B is within 60 deg of it,
-        ``cos_min``) reach the receptacle's surface with no penetration. ``s`` in
-        [-span, span] m by bisection; None when those points' deepest penetration does not
-        change sign over the span (no contact that way, or a contact the shift cannot undo).
-        Free of the penalty stiffness: whatever depth explains a force in the model, a
-        rigid contact has none. Why only those points: along the floor's push the wall
-        points of a tight pair (0.1 mm clearance) stay where they are, and one of them
-        0.01 mm deep would keep the whole shift from ever touching."""
-        u = np.asarray(direction, float)
-        u = u / max(np.linalg.norm(u), 1e-12)
+    def touching(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None,
+                 span: float = 5e-3, cos_min: float = 0.95, tol: float = 1e-6) -> np.ndarray | None:
+        """The hole position ``p_BH - s z_H`` (3,), moved along its own axis z_H, at which the
+        peg's axial contacts just touch with no penetration: the shell points whose inward
+        normal and whose nearest receptacle surface (the voxel map's gradient at ``p_BH``)
+        both lie within 18 deg of z_H (``cos_min``; on a seated peg, its end face and the
+        hole's floor) reach that surface. ``s`` in [-span, span] m by bisection; None when
+        no point qualifies or their deepest penetration does not change sign over the span.
+        Free of the penalty stiffness: whatever depth explains a floor force in the model, a
+        rigid contact has none. Why only those points: along the axis the chamfer and the
+        sides against a wall (a tight pair's 0.1 mm clearance, a peg believed tilted in the
+        hand) stay where they are, and one of them 0.01 mm deep would keep the shift from
+        ever touching."""
         R_BO = np.asarray(T_BO, float)[:3, :3]
-        sel = self.shell.normals_in @ (R_BO.T @ u) >= cos_min
+        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
+        p0 = np.asarray(p_BH, float).reshape(3)
+        n_H = self.shell.normals_in @ (R_BH.T @ R_BO).T  # (P, 3) inward normals in H
+        sel = n_H[:, 2] >= cos_min
         if not sel.any():
             return None
-        R_BH = np.eye(3) if R_BH is None else np.asarray(R_BH, float)
-        pts_B = self.shell.points[sel] @ R_BO.T + np.asarray(T_BO, float)[:3, 3]
-        p0 = np.asarray(p_BH, float).reshape(3)
+        pts_H = (self.shell.points[sel] @ R_BO.T + np.asarray(T_BO, float)[:3, 3] - p0) @ R_BH  # (n, 3)
+        vm = self.voxmap
+        h = 0.5 * vm.pitch
+        grad = np.stack([vm.lookup(pts_H + h * e) - vm.lookup(pts_H - h * e) for e in np.eye(3)], axis=1)
+        facing = grad[:, 2] >= cos_min * np.maximum(np.linalg.norm(grad, axis=1), 1e-12)
+        if not facing.any():
+            return None
+        q = np.ascontiguousarray(pts_H[facing])
 
-        def depth(s: float) -> float:  # deepest penetration of the selected points, m
-            return float(-self.voxmap.lookup((pts_B - (p0 - s * u)) @ R_BH).min())
+        def depth(s: float) -> float:  # deepest penetration of those points with the hole s lower, m
+            return float(-vm.lookup(q + [0.0, 0.0, s]).min())
 
-        lo, hi = -span, span  # depth decreases with s: the hole moves away along -u
+        lo, hi = -span, span  # depth decreases with s
         if not (depth(lo) > 0 >= depth(hi)):
             return None
         while hi - lo > tol:
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if depth(mid) > 0 else (lo, mid)
-        return p0 - hi * u
+        return p0 - hi * R_BH[:, 2]
 
     def invalid(self, T_BO: np.ndarray, p_BH: np.ndarray, R_BH: np.ndarray | None = None) -> np.ndarray:
         """(N,) bool: candidates in the invalid class of eq. 2 (a penetration of at least

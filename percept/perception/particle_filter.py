@@ -171,12 +171,13 @@ class StepReport:
     blob (``FilterParams.reinit_px``). n_occluded: samples whose visual likelihood was 1.
     n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
     n_eff: effective sample size before resampling. ms: wall time of the step.
-    estimate_rigid: (3,) the estimate of a rigid contact, beyond the seed: the weighted mean
-    moved along the measured contact force until the peg points that carry that force just
-    touch the receptacle (:meth:`ContactModel.touching`): the penalty model explains a force
-    by a virtual penetration (18 N on the floor: 0.7 mm at k = 25000 N/m if only floor points
-    penetrate, deeper when shallow wall points dilute the mean), rigid parts have none. Where
-    no such shift exists within 3 mm (or the force is under ``TOUCH_MIN_FORCE_N``) it is the
+    estimate_rigid: (3,) the estimate of a rigid contact, beyond the seed: when the measured
+    contact force pushes the peg mostly up the hole axis (within 60 deg, at least
+    ``TOUCH_MIN_FORCE_N``), the weighted mean moved along that axis until the peg's end face
+    just touches the floor (:meth:`ContactModel.touching`; laterally the mean is kept): the
+    penalty model explains a force by a virtual penetration (18 N on the floor: 0.7 mm at k =
+    25000 N/m if only floor points penetrate, deeper when shallow wall points dilute the
+    mean), rigid parts have none. Otherwise, or where no such shift exists within 5 mm, the
     mean minus ``R_BO f_O / k``; = estimate without a wrench. Reported only: followed by a
     path it would feed back (the set-point moves into the contact by K_t / k of the force).
     """
@@ -416,7 +417,8 @@ class ParticleFilter:
         rigid = est.copy()
         if tactile_used and wrench_O is not None:
             f_B = np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3]
-            touch = self.model.touching(T_BO, est, f_B, self.R_BH) if np.linalg.norm(f_B) >= TOUCH_MIN_FORCE_N else None
+            axial = np.linalg.norm(f_B) >= TOUCH_MIN_FORCE_N and f_B @ self.R_BH[:, 2] >= 0.5 * np.linalg.norm(f_B)
+            touch = self.model.touching(T_BO, est, self.R_BH) if axial else None
             rigid = est - f_B / self.model.stiffness if touch is None else touch
         self.weights = w  # before resampling, for plots of the sample distribution
         idx = systematic_resample(w, self.rng)

@@ -166,10 +166,13 @@ def test_contact_centroid_lies_where_the_peg_touches(round_model):
 @pytest.mark.parametrize("model_name", ["round_model", "square_model"])
 def test_touching_undoes_the_virtual_penetration_whatever_the_wall_points_do(model_name, request):
     """ContactModel.touching: a seated peg pressed on the floor with the hole believed 1 mm too
-    high is moved back along the floor's push to the true floor within 0.05 mm, also when the
+    high is moved back down the hole axis to the true floor within 0.01 mm, also when the
     belief is 0.2 mm off sideways so that wall points penetrate too (there the penalty force per
-    mm of floor depth more than halves, and ``estimate - f / k`` stays 0.5 mm high); nothing to
-    undo when the force's side of the peg is free over the whole span."""
+    mm of floor depth more than halves, and ``estimate - f / k`` stays 0.5 mm high), and when
+    the peg is believed 1 deg tilted and 0.3 mm aside (its lowest end-face point, 35 mm from the
+    axis, then touches: 0.6 mm lower); a peg far above the hole has nothing to touch."""
+    from percept.geometry.so3 import rot_x
+
     model = request.getfixturevalue(model_name)
     part = dlr.round_peg_round_hole() if model_name == "round_model" else dlr.square_peg_square_hole()
     T_BO = np.asarray(part.T_HO_seated, float)  # hole at the origin, peg seated
@@ -177,12 +180,12 @@ def test_touching_undoes_the_virtual_penetration_whatever_the_wall_points_do(mod
         est = np.array(off)
         f = model.evaluate(T_BO, est[None]).wrench[0, :3]
         assert f[2] > 5.0
-        touch = model.touching(T_BO, est, f)
-        shift = est - touch
-        assert np.linalg.norm(np.cross(shift, f)) < 1e-6 * np.linalg.norm(f) and shift @ f > 0  # along the push
-        assert abs(touch[2]) < 0.05e-3  # the floor found again
+        touch = model.touching(T_BO, est)
+        assert np.allclose(touch[:2], est[:2]) and abs(touch[2]) < 1e-5  # down the axis to the floor
         if off[0]:
             assert (est - f / model.stiffness)[2] > 0.4e-3
-    # the peg 10 mm above the opening: pushing along +z finds nothing within 3 mm
-    T_up = _peg_at(0.0, 0.0, 0.01)
-    assert model.touching(T_up, np.zeros(3), np.array([0.0, 0.0, 1.0])) is None
+    T_tilt = T_BO.copy()
+    T_tilt[:3, :3] = rot_x(np.deg2rad(1.0))
+    touch = model.touching(T_tilt, np.array([0.3e-3, 0.0, 1.8e-3]))
+    assert touch is not None and -0.75e-3 < touch[2] < -0.55e-3
+    assert model.touching(_peg_at(0.0, 0.0, 0.01), np.zeros(3)) is None
