@@ -270,7 +270,7 @@ class ContactModel:
             if m == 0:
                 continue
             g = [qs[k][None, :m] - cg[ids, k, None] for k in range(3)]
-            out[ids] = (vm.lookup_nearest_grid(*g) <= thr).any(axis=1)
+            out[ids] = vm.at_most_nearest_grid(*g, thr).any(axis=1)
         return out
 
 

@@ -82,6 +82,25 @@ class VoxelMap:
             base = i if base is None else base + i
         return self.sdf.reshape(-1).take(base)
 
+    def at_most_nearest_grid(self, gx: np.ndarray, gy: np.ndarray, gz: np.ndarray, level: float) -> np.ndarray:
+        """``lookup_nearest_grid(gx, gy, gz) <= level`` (bool, their shape), about four times
+        faster: the index is formed in float32 (exact: the grid has far fewer than 2^24
+        voxels) and read from a cached one-byte mask of the grid instead of the float map.
+        The bridge test's invalid-class query, ten calls per filter step."""
+        n = self.sdf.shape
+        if int(np.prod(n)) >= 1 << 24:
+            return self.lookup_nearest_grid(gx, gy, gz) <= level
+        cache = self.__dict__.setdefault("_masks", {})  # frozen dataclass: no attribute assignment
+        mask = cache.get(float(level))
+        if mask is None:
+            mask = cache[float(level)] = np.ascontiguousarray((self.sdf <= level).reshape(-1))
+        f = [np.floor(np.clip(g + np.float32(0.5), 0, np.float32(nk - 1))) for g, nk in zip((gx, gy, gz), n)]
+        f[0] *= np.float32(n[1] * n[2])
+        f[1] *= np.float32(n[2])
+        f[0] += f[1]
+        f[0] += f[2]
+        return mask.take(f[0].astype(np.int32))
+
     def lipschitz(self) -> float:
         """A Lipschitz constant of the trilinear lookup (per unit length, dimensionless):
         within a cell each partial derivative is an interpolation of the cell's edge

@@ -189,3 +189,16 @@ def test_touching_undoes_the_virtual_penetration_whatever_the_wall_points_do(mod
     touch = model.touching(T_tilt, np.array([0.3e-3, 0.0, 1.8e-3]))
     assert touch is not None and -0.75e-3 < touch[2] < -0.55e-3
     assert model.touching(_peg_at(0.0, 0.0, 0.01), np.zeros(3)) is None
+
+
+def test_the_fast_nearest_voxel_test_equals_the_float_lookup(round_model):
+    """VoxelMap.at_most_nearest_grid (the bridge test's query: float32 index, one-byte mask)
+    gives exactly lookup_nearest_grid <= level, on and off the grid, at two levels."""
+    vm = round_model.voxmap
+    rng = np.random.default_rng(1)
+    n = np.array(vm.sdf.shape, np.float32)
+    g = [rng.uniform(-3.0, n[k] + 3.0, (64, 500)).astype(np.float32) for k in range(3)]
+    for level in (-2e-3, 0.0):
+        ref = vm.lookup_nearest_grid(*g) <= np.float32(level)
+        assert ref.any() and not ref.all()
+        assert np.array_equal(vm.at_most_nearest_grid(*g, np.float32(level)), ref)
