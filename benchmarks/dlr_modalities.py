@@ -102,6 +102,9 @@ def plot(cells: dict, out_dir: str) -> list[str]:
         for a in ax:
             a.set_yscale("log")
             a.grid(True, alpha=0.3)
+        # a step after which all samples were copies of one (n_eff 1) has a spread of ~0: the axis
+        # stops at 0.01 mm instead of stretching to 1e-19
+        ax[1].set_ylim(bottom=1e-2)
         ax[0].legend()
         ax[0].set_title(f"dlr_pf, round peg, {hole} hole (cf. seed Figs. 14-16)")
         path = os.path.join(out_dir, f"error_spread_{hole}.png")
