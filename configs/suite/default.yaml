@@ -11,7 +11,7 @@ tasks:
   dlr_round_moving_start:
     description: the DLR round peg, starting as in the dlr_moving_hole suite (12 cm beside, 10 cm above)
     max_sim_s: 60.0
-    env: {scene: {part: round_peg_round_hole, impedance: {grip_force: 70.0}}, start_offset: [-0.12, 0.0, 0.0, 0.0]}
+    env: {scene: {part: round_peg_round_hole}, start_offset: [-0.12, 0.0, 0.0, 0.0]}
 perturbations:
   moving_hole:
     description: static for 1 s, then 100 mm at 2 mm/s along +x; start 10 cm above, ~12 cm beside

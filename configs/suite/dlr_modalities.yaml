@@ -7,8 +7,8 @@ description: >-
   The estimate error and sample spread over time and the per-axis sample mean +- spread come from
   `python benchmarks/dlr_modalities.py outputs/eval/dlr_modalities/results.jsonl --plots <dir>`.
 episodes: 2
-tasks:  # as in dlr_moving_hole (70 N grip)
-  round_peg_round_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0], scene: {impedance: {grip_force: 70.0}}}}
+tasks:
+  round_peg_round_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0]}}
 controllers:
   # configs/controller/dlr_pf.yaml with the likelihood changed (a suite-local controller repeats its camera)
   dlr_pf_tactile:

@@ -8,14 +8,10 @@ description: >-
   the filter observes for 25 steps (5 s) before the peg moves, so the hole is already
   drifting while the robot approaches.
 episodes: 10
-# grip_force 70 N (the world's default is 30 N): the seed's peg is grasped rigidly; 70 N is the
-# continuous grasp force of a common parallel gripper (Franka Hand) and holds the square peg
-# against the walls' twist at the entrance (30 N: 25/30 moving, the peg turned 2-19 deg in the
-# fingers in the misses; README, DLR section)
 tasks:
-  round_peg_round_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0], scene: {impedance: {grip_force: 70.0}}}}
-  square_peg_square_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0], scene: {impedance: {grip_force: 70.0}}}}
-  round_peg_square_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0], scene: {impedance: {grip_force: 70.0}}}}
+  round_peg_round_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0]}}
+  square_peg_square_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0]}}
+  round_peg_square_hole: {max_sim_s: 60.0, env: {start_offset: [-0.12, 0.0, 0.0, 0.0]}}
 perturbations:
   static:
     description: static hole, start 10 cm above and ~12 cm beside the opening
