@@ -45,7 +45,7 @@ def main() -> None:
         tr = r["trace"]
         truth = true_hole_mm(r["sim_time_s"], r["perturbation"] == "moving", a.z_H_mm)
         est = np.array([tr["est_x_mm"][-1], tr["est_y_mm"][-1], tr["est_z_mm"][-1]])
-        # the rigid-contact estimate (weighted mean minus the virtual penetration f / k), if traced
+        # the rigid-contact estimate (StepReport.estimate_rigid: the virtual penetration removed), if traced
         rig = np.array([tr[f"est_rigid_{a}_mm"][-1] for a in "xyz"]) if "est_rigid_x_mm" in tr else np.full(3, np.nan)
         # the error of the estimate relative to the peg as the filter believes it held: the true
         # in-hand offset s (world, from benchmarks/dlr_eval_grasp.py) puts a perfect filter at

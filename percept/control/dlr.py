@@ -45,9 +45,9 @@ from __future__ import annotations
 import numpy as np
 
 from percept.control.base import Action, TaskKnowledge, register_controller
-from percept.control.motion import step_toward
 from percept.control.dlr_config import DlrConfig
 from percept.control.dlr_retreat import Retreat, RetreatPolicy
+from percept.control.motion import step_toward
 from percept.control.path import AdaptivePathExecutor, interpolate_path
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import rot_z

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from percept.control.path import TILT_AND_ALIGN_NO_YAW
 from percept.strict import ConfigError
 
+
 @dataclass
 class DlrConfig:
     """Settings (SI unless the name says mm / deg / px / Hz). Defaults: seed Table 1.

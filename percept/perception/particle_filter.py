@@ -417,7 +417,8 @@ class ParticleFilter:
         rigid = est.copy()
         if tactile_used and wrench_O is not None:
             f_B = np.asarray(T_BO, float)[:3, :3] @ np.asarray(wrench_O, float)[:3]
-            axial = np.linalg.norm(f_B) >= TOUCH_MIN_FORCE_N and f_B @ self.R_BH[:, 2] >= 0.5 * np.linalg.norm(f_B)
+            f = np.linalg.norm(f_B)
+            axial = f >= TOUCH_MIN_FORCE_N and f_B @ self.R_BH[:, 2] >= 0.5 * f  # within 60 deg of the axis
             touch = self.model.touching(T_BO, est, self.R_BH) if axial else None
             rigid = est - f_B / self.model.stiffness if touch is None else touch
         self.weights = w  # before resampling, for plots of the sample distribution

@@ -51,9 +51,14 @@ def upright(part: PartPair, T_HO: np.ndarray) -> np.ndarray:
     return T_alt if (R_seat.T @ T_alt[:3, :3])[2, 2] > (R_seat.T @ T_HO[:3, :3])[2, 2] else T_HO
 
 
+def _seat_offset(part: PartPair, T_HO: np.ndarray) -> np.ndarray:
+    """(4, 4) the object's pose in the seated-object frame, the way up it lies (:func:`upright`)."""
+    return inv_pose(part.T_HO_seated) @ upright(part, T_HO)
+
+
 def in_plane_error(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float]:
     """(dx m, dy m, yaw rad, not reduced by symmetry) of the object against its seated pose."""
-    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)
+    T_err = _seat_offset(part, T_HO)
     R = T_err[:3, :3]
     return float(T_err[0, 3]), float(T_err[1, 3]), float(np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1]))
 
@@ -61,7 +66,7 @@ def in_plane_error(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, floa
 def seat_errors(part: PartPair, T_HO: np.ndarray) -> tuple[float, float, float, float]:
     """(depth_remaining m, lateral m, tilt rad, yaw rad) of ``T_HO`` against the seated pose;
     yaw modulo the part's symmetry (0 for round pairs)."""
-    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)  # object pose in the seated-object frame
+    T_err = _seat_offset(part, T_HO)
     depth_remaining = float(T_err[2, 3])
     lateral = float(np.hypot(T_err[0, 3], T_err[1, 3]))
     R = T_err[:3, :3]
@@ -80,7 +85,7 @@ def rotation_error(part: PartPair, T_HO: np.ndarray) -> float:
     the part's symmetry about H's z: the smallest angle over the ``symmetry`` equivalent
     seated orientations (n-fold: turns of 2 pi k / n about z). Round parts (symmetry 0)
     count only the tilt; polarised parts (symmetry 1) the full rotation."""
-    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)
+    T_err = _seat_offset(part, T_HO)
     R = T_err[:3, :3]
     n = int(part.symmetry)
     if n < 0:
@@ -96,7 +101,7 @@ def final_errors(part: PartPair, T_HO: np.ndarray) -> dict[str, float]:
     (:func:`rotation_error`), lateral_err_mm, depth_remaining_mm, tilt_err_deg, yaw_err_deg
     (:func:`seat_errors`) and insertion_depth_mm (how far the object is in)."""
     depth, lateral, tilt, yaw = seat_errors(part, T_HO)
-    T_err = inv_pose(part.T_HO_seated) @ upright(part, T_HO)
+    T_err = _seat_offset(part, T_HO)
     return {
         "pos_err_mm": 1e3 * float(np.linalg.norm(T_err[:3, 3])),
         "rot_err_deg": float(np.rad2deg(rotation_error(part, T_HO))),
