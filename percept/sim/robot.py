@@ -107,8 +107,12 @@ def add_end_effector(spec: mujoco.MjSpec, imp: ImpedanceParams) -> mujoco.MjsBod
     hx, hy, hz = FINGER_PAD_HALF
     for side, sign in (("left", 1.0), ("right", -1.0)):
         f = hand.add_body(name=f"finger_{side}", gravcomp=1.0)
-        f.add_joint(name=f"finger_{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, sign, 0],
-                    range=[0, FINGER_REACH], damping=[5.0, 0, 0], armature=0.01)
+        # The limits are as stiff as the coupling: at MuJoCo's default (solref 0.02) fingers
+        # commanded shut on nothing hit 0 at speed and went through each other (-16 mm).
+        j = f.add_joint(name=f"finger_{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, sign, 0],
+                        range=[0, FINGER_REACH], damping=[5.0, 0, 0], armature=0.01)
+        j.solref_limit = list(GRIP_SOLREF)
+        j.solimp_limit = list(GRIP_SOLIMP)
         # Pad: the only finger geom that touches parts; condim 4 adds torsional friction.
         f.add_geom(name=f"pad_{side}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
                    pos=[0, sign * hy, 0], mass=0.04, friction=[1.2, 0.02, 0.001], condim=4, solref=[0.005, 1.0], solimp=list(PAD_SOLIMP), priority=1,

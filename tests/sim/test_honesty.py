@@ -224,3 +224,38 @@ def test_gear_turned_over_in_the_hand_still_seats(parts):
     r = press_down("spur_gear_shaft", max_force=30.0, in_hand=T_EO @ F @ inv_pose(T_EO))
     assert r.seated and r.tilt_error < 1e-3 and r.depth_remaining < 0.2e-3, r
     assert r.max_penetration < _rated(part), r
+
+
+def test_fingers_closing_on_nothing_do_not_cross():
+    """Fingers commanded shut from wide open with nothing between them stop where the pads
+    meet, and stay there when squeezed far harder than the servo can (400 N a finger, as a
+    gear tooth jammed against a pad pushed): rigid pads cannot pass through each other
+    (MuJoCo's default soft limits let them cross to -16 mm and lock)."""
+    env = InsertionEnv(EnvConfig(scene=SceneConfig(part="spur_gear_shaft"), approach_height=0.05))
+    try:
+        obs = env.reset(0)
+        m, d = env.model, env.data
+        T = obs.T_BE.copy()
+        T[2, 3] += 0.15
+        for _ in range(50):
+            env.step(Command(T, 0.11))
+        j = m.body_jntadr[env.obj_body]  # the part's free joint: carry it out of the hand
+        d.qpos[m.jnt_qposadr[j]:m.jnt_qposadr[j] + 3] += [1.0, 1.0, 0.5]
+        d.qvel[m.jnt_dofadr[j]:m.jnt_dofadr[j] + 6] = 0
+        widths = []
+        for _ in range(100):
+            env.step(Command(T, 0.0))
+            widths.append(env.ee.gripper_width())
+        fl, fr = m.body("finger_left").id, m.body("finger_right").id
+        for _ in range(50):
+            y = d.xmat[fl].reshape(3, 3)[:, 1]
+            d.xfrc_applied[fl, :3], d.xfrc_applied[fr, :3] = -400 * y, 400 * y
+            env.step(Command(T, 0.0))
+            widths.append(env.ee.gripper_width())
+        d.xfrc_applied[[fl, fr], :3] = 0
+        for _ in range(50):
+            env.step(Command(T, 0.04))
+        assert min(widths) > -0.5e-3, min(widths)
+        assert abs(env.ee.gripper_width() - 0.04) < 1e-3, env.ee.gripper_width()  # and they open again
+    finally:
+        env.close()
