@@ -12,9 +12,14 @@ one). :func:`check_polarity` therefore
 1. refines both hypotheses, the tracked pose and the same pose turned by ``turn_rad``
    about the axis through the model's bounding-box centre along O's z, with the tracker's
    own Gauss-Newton (:meth:`~percept.perception.tracker.Tracker.refine`, fresh colour
-   model each, so each sits where the images put it);
-2. renders both refined poses into every camera (:func:`render_depth`, an exact z-buffer of
-   the part's mesh, pixel centres as the simulator's renderer samples them);
+   model each, so each sits where the images put it), then fits each to the measured depth
+   by re-rendering it (:func:`~percept.perception.mesh_depth.fit_to_depth`, ``fit``). Why:
+   the blades' difference is about one pixel wide, and the tracker's pose, 0.6 mm / 1.5 deg
+   off on the lifted plug mostly hidden by the fingers, moved the silhouette's edges by as
+   much; on those edges the decision went either way (Table I, plug adapter -30 deg episode
+   11: 211 against 162 mm, turned wrongly; fitted: 0 against 270 mm);
+2. renders both refined poses into every camera (:func:`~percept.perception.mesh_depth.render_depth`,
+   an exact z-buffer of the part's mesh, pixel centres as the simulator's renderer samples them);
 3. keeps the pixels where the two renders differ by more than ``differ_m`` (one sees the part
    and the other not, or they see it at different depths), not hidden by the hand mask and
    not covered by something in front of both;
@@ -32,10 +37,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from percept.geometry.camera import Intrinsics
 from percept.geometry.se3 import inv_pose, make_pose
 from percept.geometry.so3 import rot_z
+from percept.perception.mesh_depth import DepthFitConfig, DepthView, fit_to_depth, render_depth
 from percept.perception.tracker import Tracker
+
+__all__ = ["PolarityConfig", "PolarityResult", "check_polarity", "render_depth", "turned_pose"]
 
 
 @dataclass
@@ -47,7 +54,8 @@ class PolarityConfig:
     min_margin_m: with fewer differing pixels, or summed errors closer than this (m), the
     check abstains and keeps the tracked pose (a truly symmetric part differs only by
     sub-pixel refinement noise; on ``nema_1_15`` the margin was 0.11-0.26 m).
-    corr_iterations: the tracker's correspondence searches per hypothesis."""
+    corr_iterations: the tracker's correspondence searches per hypothesis. fit: the depth fit
+    of each refined hypothesis (None: the tracker's pose as it is, the check before the fit)."""
 
     turn_rad: float = float(np.pi)
     differ_m: float = 0.003
@@ -56,6 +64,7 @@ class PolarityConfig:
     min_pixels: int = 5
     min_margin_m: float = 0.03
     corr_iterations: int = 5
+    fit: DepthFitConfig | None = field(default_factory=DepthFitConfig)
 
     def __post_init__(self) -> None:
         if min(self.differ_m, self.cap_m, self.occlusion_margin_m) <= 0 or self.min_pixels < 1 or self.min_margin_m < 0:
@@ -78,47 +87,6 @@ class PolarityResult:
     n_pixels: int
     decided: bool
     frames: list = field(default_factory=list, repr=False)
-
-
-def render_depth(vertices: np.ndarray, faces: np.ndarray, T_CO: np.ndarray, K: Intrinsics) -> np.ndarray:
-    """(H, W) z-depth (m, camera z) of the mesh at ``T_CO`` sampled at the pixel centres
-    ((col + 0.5, row + 0.5), as :func:`percept.perception.tracker_geometry.depth_points_at`
-    reads them), ``inf`` where the mesh is not seen. Triangles reaching behind the camera
-    are left out."""
-    P = np.asarray(vertices, float) @ T_CO[:3, :3].T + T_CO[:3, 3]
-    tri = P[np.asarray(faces, np.int64)]
-    tri = tri[(tri[:, :, 2] > 1e-3).all(axis=1)]
-    Z = np.full((K.height, K.width), np.inf)
-    if len(tri) == 0:
-        return Z
-    uv = np.stack([K.fx * tri[..., 0] / tri[..., 2] + K.cx, K.fy * tri[..., 1] / tri[..., 2] + K.cy], axis=-1)
-    c0 = np.clip(np.ceil(uv[..., 0].min(1) - 0.5), 0, K.width).astype(np.int64)
-    c1 = np.clip(np.floor(uv[..., 0].max(1) - 0.5), -1, K.width - 1).astype(np.int64)
-    r0 = np.clip(np.ceil(uv[..., 1].min(1) - 0.5), 0, K.height).astype(np.int64)
-    r1 = np.clip(np.floor(uv[..., 1].max(1) - 0.5), -1, K.height - 1).astype(np.int64)
-    nw, nh = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
-    cnt = nw * nh
-    if cnt.sum() == 0:
-        return Z
-    f = np.repeat(np.arange(len(tri)), cnt)  # one entry per (triangle, pixel in its box)
-    k = np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    col, row = c0[f] + k % nw[f], r0[f] + k // nw[f]
-    px, py = col + 0.5, row + 0.5
-    a, b, c = uv[f, 0], uv[f, 1], uv[f, 2]
-
-    def edge(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        return (q[:, 0] - p[:, 0]) * (py - p[:, 1]) - (q[:, 1] - p[:, 1]) * (px - p[:, 0])
-
-    e0, e1, e2 = edge(a, b), edge(b, c), edge(c, a)
-    inside = ((e0 >= 0) & (e1 >= 0) & (e2 >= 0)) | ((e0 <= 0) & (e1 <= 0) & (e2 <= 0))
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    ray = np.stack([(px - K.cx) / K.fx, (py - K.cy) / K.fy, np.ones_like(px)], axis=1)
-    den = np.einsum("ij,ij->i", n[f], ray)
-    good = inside & (np.abs(den) > 1e-12)
-    z = np.einsum("ij,ij->i", n[f][good], tri[f[good], 0]) / den[good]  # ray meets the triangle's plane
-    keep = z > 1e-3
-    np.minimum.at(Z, (row[good][keep], col[good][keep]), z[keep])
-    return Z
 
 
 def turned_pose(T_BO: np.ndarray, center_O: np.ndarray, turn_rad: float) -> np.ndarray:
@@ -160,6 +128,10 @@ def check_polarity(tracker: Tracker, vertices: np.ndarray, faces: np.ndarray, im
     for T0 in (tracker.T_BO, turned_pose(tracker.T_BO, tracker.model.center, cfg.turn_rad)):
         frames = tracker.frames(images, fresh_histograms=True, masks=masks)
         T, _, _ = tracker.refine(frames, T0, cfg.corr_iterations)
+        if cfg.fit is not None:
+            views = [DepthView(f.cam.K, f.cam.T_BC, np.asarray(f.depth, float), f.mask)
+                     for f in frames if f.depth is not None]
+            T, _ = fit_to_depth(T, views, vertices, faces, cfg.fit)
         hyps.append((T, frames))
     e_a = e_b = 0.0
     n = 0

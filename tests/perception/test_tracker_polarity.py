@@ -142,3 +142,25 @@ def test_a_half_turned_plug_adapter_is_detected(nema, yaw_deg, xy):
         assert res.n_pixels >= 10
         dt, dr = pose_error(res.T_BO, T_true)
         assert dt < 1.5e-3 and np.rad2deg(dr) < 3.0, (dt, np.rad2deg(dr))
+
+
+def test_the_decision_survives_a_track_off_by_as_much_as_in_the_loop(nema):
+    """Table I's plug adapter -30 deg episode 11: a right track 0.6 mm / 1.5 deg off the truth
+    (the lifted part mostly hidden by the fingers) moved the silhouette's edges by as much as
+    the blades differ, and the check turned it. Each hypothesis is now fitted to the depth
+    before the vote: the right one explains it to the pixel, the turned one cannot."""
+    env, model, V, F = nema
+    obs, T_true, cams, masks = _held(env, -30.0, (0.125, -0.075))
+    tr = Tracker(model, cams)
+    rng = np.random.default_rng(11)
+    for k in range(4):
+        axis = rng.normal(size=3)
+        off = make_pose(so3_exp(np.deg2rad(1.5) * axis / np.linalg.norm(axis)), rng.normal(0, 0.0004, 3))
+        for start, turned in ((T_true, False), (T_true @ make_pose(rot_z(np.pi)), True)):
+            tr.set_pose(start @ off)
+            res = check_polarity(tr, V, F, obs.images, masks)
+            right, wrong = (res.error_turned_m, res.error_kept_m) if turned else (res.error_kept_m, res.error_turned_m)
+            assert res.decided and res.turned is turned, (k, turned, res)
+            assert right < 0.1 * wrong, (k, turned, right, wrong)
+            dt, dr = pose_error(res.T_BO, T_true)
+            assert dt < 0.2e-3 and np.rad2deg(dr) < 0.2, (k, dt, np.rad2deg(dr))
