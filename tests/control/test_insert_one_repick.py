@@ -165,17 +165,17 @@ def test_the_pick_holds_below_the_part_instead_of_shut_when_asked():
 @pytest.mark.slow
 def test_fingers_that_lose_a_knocked_gear_open_again_for_the_repick():
     """Table I, gear, episode 0: the knock (7.9 / -8.8 mm, 9 deg) throws the gear ~20 cm.
-    Commanded fully shut, the fingers then crossed each other (-16 mm) and locked, so the
-    re-pick could not open them; holding 15 mm below the gear's width they stop at ~49 mm,
-    open, and the gear is found on the table and picked again (~50 s). (It landed upside
-    down; pushed fully onto the shaft it still fails the seat test, which knows no flip
-    symmetry: README.)"""
-    rec = _table1("spur_gear_shaft", "gear_knock", 0, {"grasp": {"hold_below_m": 0.0}})
-    assert "the fingers did not open again" in rec["failure"], rec["failure"]
-    rec = _table1("spur_gear_shaft", "gear_knock", 0)
-    assert rec["trace"]["repick"] == [1.0]
-    assert [p for _, p in rec["phases"]].count("descend_grasp") == 2
-    assert rec["trace"]["drop_mm"][0] > 1.5  # the search found the shaft
+    Commanded fully shut on nothing, the fingers once crossed each other (-16 mm) and locked,
+    so the re-pick could not open them ("the fingers did not open again"); with the finger
+    limits as stiff as their coupling (percept/sim/robot.py) they stop where the pads meet,
+    open, and the gear is found on the table, picked again and seated, whether the pick
+    holds 15 mm below the gear's width or fully shut (~100 s)."""
+    for params in ({"grasp": {"hold_below_m": 0.0}}, None):
+        rec = _table1("spur_gear_shaft", "gear_knock", 0, params)
+        assert rec["success"], (params, rec["failure"])
+        assert rec["trace"]["repick"] == [1.0]
+        assert [p for _, p in rec["phases"]].count("descend_grasp") == 2
+        assert rec["trace"]["drop_mm"][0] > 1.5  # the search found the shaft
 
 
 @pytest.mark.slow
