@@ -288,7 +288,10 @@ class Knock:
     the end-effector's x and z and about the finger-closing axis y, uniformly within
     +-``trans_mm`` / +-``rot_deg`` (``distribution``: "uniform"), or Gaussian with those as
     sigmas ("normal": Insert-One Table II's T_EO noise from a table start); then the
-    physics carries on (the fingers keep it in its new pose).
+    physics carries on (the fingers keep it in its new pose). A displacement that would
+    put the part into anything (the table under a part lifted 10 mm, when the draw moves
+    it 9 mm down and tilts it 7 deg) deeper than ``max_penetration_mm`` waits: the same
+    draw is tried again at each control step (the lift goes on) until the part is clear.
 
     A force pulse through ``xfrc_applied`` over one control period does not give a
     controllable displacement: the friction grasp either absorbs it (<0.3 mm at 30 N) or
@@ -299,8 +302,11 @@ class Knock:
     at_s: float = 0.2
     lift_mm: float = 10.0
     distribution: str = "uniform"
+    max_penetration_mm: float = 0.2
 
     def __post_init__(self) -> None:
+        if self.max_penetration_mm < 0:
+            raise ConfigError(f"knock.max_penetration_mm must be >= 0, got {self.max_penetration_mm}")
         if self.distribution not in ("uniform", "normal"):
             raise ConfigError(f"knock.distribution must be 'uniform' or 'normal', got {self.distribution!r}")
 
@@ -311,6 +317,8 @@ class Knock:
 class KnockHook:
     def __init__(self, p: Knock):
         self.p, self.done = p, False
+        self.draw: tuple[float, float, float] | None = None
+        self.first_t: float | None = None
 
     def before_reset(self, env, rng: np.random.Generator) -> None:
         pass
@@ -322,16 +330,18 @@ class KnockHook:
         rest_z = -float(env.part.obj.bounds()[0, 2])
         if not info.finger_contact or info.T_BO[2, 3] - rest_z < self.p.lift_mm * 1e-3:
             return None
-        self.done = True
-        if self.p.distribution == "uniform":
-            u = rng.uniform(-1, 1, 3)
-        else:
-            u = rng.normal(0.0, 1.0, 3)
-        dx, dz = u[:2] * self.p.trans_mm * 1e-3
-        ang = u[2] * np.deg2rad(self.p.rot_deg)
+        if self.draw is None:  # drawn once, at the first chance (the episode's draws stay put)
+            u = rng.uniform(-1, 1, 3) if self.p.distribution == "uniform" else rng.normal(0.0, 1.0, 3)
+            self.draw = (float(u[0] * self.p.trans_mm * 1e-3), float(u[1] * self.p.trans_mm * 1e-3),
+                         float(u[2] * np.deg2rad(self.p.rot_deg)))
+            self.first_t = obs.t
+        dx, dz, ang = self.draw
         # Rotate about the finger axis through the TCP, then slide in the grasp plane.
-        env.displace_object_in_hand(make_pose(rot_y(ang), [dx, 0.0, dz]))
-        return {"knock": {"t": obs.t, "dx_mm": 1e3 * dx, "dz_mm": 1e3 * dz, "rot_deg": float(np.rad2deg(ang))}}
+        if not env.displace_object_in_hand(make_pose(rot_y(ang), [dx, 0.0, dz]), 1e-3 * self.p.max_penetration_mm):
+            return None
+        self.done = True
+        return {"knock": {"t": obs.t, "dx_mm": 1e3 * dx, "dz_mm": 1e3 * dz, "rot_deg": float(np.rad2deg(ang)),
+                          "waited_s": obs.t - self.first_t}}
 
 
 def _appearance(env: dict) -> dict:

@@ -397,13 +397,35 @@ class InsertionEnv:
             finger_contact=len(pad_ids) == 2,
         )
 
-    def displace_object_in_hand(self, T_E_delta: np.ndarray) -> None:
+    def displace_object_in_hand(self, T_E_delta: np.ndarray, max_penetration: float | None = None) -> bool:
         """Move the held object by ``T_E_delta`` (a pose expressed in frame E, applied on
-        the left of T_EO) and stop it: an external knock, for perturbations only."""
+        the left of T_EO) and stop it: an external knock, for perturbations only.
+        ``max_penetration`` (m): a knock that moves a wider section of the part between the
+        pads pushes them open (the servo is force-limited): both fingers open by the pads'
+        deepest overlap. If the moved object would then still overlap anything deeper than
+        this, leave the state as it was and return False. Why: a rigid part cannot be
+        knocked into the table; teleported 3 mm into it, the penalty contact threw a gear
+        out of the hand at 2.9 m/s within one control period (README, Insert-One)."""
+        m, d = self.model, self.data
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        saved = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, saved, spec)
         T_BE = self.ee.pose()
         T_EO = inv_pose(T_BE) @ self.object_pose()
         self._set_object(T_BE @ T_E_delta @ T_EO)
-        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_forward(m, d)
+        if max_penetration is None:
+            return True
+        pads = self._object_contacts(self._is_pad_geom)
+        if pads.any() and d.contact.dist[: d.ncon][pads].min() < -max_penetration:
+            d.qpos[self.ee.finger_qadr] += -float(d.contact.dist[: d.ncon][pads].min())
+            mujoco.mj_forward(m, d)
+        on_obj = self._is_obj_geom[d.contact.geom[: d.ncon]].any(axis=1)
+        if on_obj.any() and d.contact.dist[: d.ncon][on_obj].min() < -max_penetration:
+            mujoco.mj_setState(m, d, saved, spec)
+            mujoco.mj_forward(m, d)
+            return False
+        return True
 
     def true_camera_pose(self, camera: str) -> np.ndarray:
         """Ground-truth T_BC (oracle / metrics / dataset labels only)."""

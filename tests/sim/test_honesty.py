@@ -259,3 +259,48 @@ def test_fingers_closing_on_nothing_do_not_cross():
         assert abs(env.ee.gripper_width() - 0.04) < 1e-3, env.ee.gripper_width()  # and they open again
     finally:
         env.close()
+
+
+def _held_gear(approach_height: float):
+    env = InsertionEnv(EnvConfig(scene=SceneConfig(part="spur_gear_shaft"), approach_height=approach_height))
+    obs = env.reset(0)
+    for _ in range(10):
+        env.step(Command(obs.T_BE, 0.0))
+    return env, obs
+
+
+def test_a_knock_never_puts_the_part_into_anything():
+    """A knock is a displacement of the held part (percept.eval.perturb.Knock): one that would
+    sink it 6 mm into the shaft's top below (5 mm aside of it, 10 mm down) is refused and leaves the state exactly as it was; one clear
+    of everything is applied (a gear teleported 3 mm into the table was thrown out of the hand
+    at 2.9 m/s by the penalty contact)."""
+    env, obs = _held_gear(0.004)
+    try:
+        d = env.data
+        before = (d.qpos.copy(), d.qvel.copy())
+        assert not env.displace_object_in_hand(make_pose(t=[0.005, 0.0, -0.010]), max_penetration=2e-4)
+        assert np.array_equal(d.qpos, before[0]) and np.array_equal(d.qvel, before[1])
+        assert env.displace_object_in_hand(make_pose(t=[0.003, 0.0, 0.003]), max_penetration=2e-4)
+        assert not np.array_equal(d.qpos, before[0])
+        env.displace_object_in_hand(make_pose(t=[0.002, 0.0, -0.013]))  # unchecked: what it refused
+        on_obj = env._is_obj_geom[d.contact.geom[: d.ncon]].any(axis=1)
+        assert d.contact.dist[: d.ncon][on_obj].min() < -3e-3
+    finally:
+        env.close()
+
+
+def test_a_knock_that_widens_the_part_between_the_pads_pushes_them_open():
+    """Tilted 20 deg about E's x, the 64 x 20 mm gear spans ~67 mm along the fingers: the pads
+    open to it instead of overlapping it by 3 mm (the force-limited servo then closes again)."""
+    env, obs = _held_gear(0.05)
+    try:
+        w0 = env.ee.gripper_width()
+        assert env.displace_object_in_hand(make_pose(rot_x(np.deg2rad(20.0))), max_penetration=2e-4)
+        assert env.ee.gripper_width() > w0 + 2e-3
+        pads = env._object_contacts(env._is_pad_geom)
+        assert not pads.any() or env.data.contact.dist[: env.data.ncon][pads].min() > -2.5e-4
+        for _ in range(25):
+            env.step(Command(obs.T_BE, 0.0))
+        assert env.ee.gripper_width() > w0 + 1e-3 and env.info().finger_contact  # held, tilted
+    finally:
+        env.close()
