@@ -16,9 +16,10 @@ two fixed world cameras 0.3 m away (``percept.perception.tracker_testing``):
   Insert-One controllers track.
 
 Each sequence runs with depth + region (ICG's schedule), with depth + region and the last
-two searches on depth alone (``depth_final``: ``TrackerConfig(depth_only_final=2)``, the
-Insert-One controllers' setting) and with depth only, with both cameras and with the first
-alone. Frames are rendered once beforehand; only the tracker is timed: wall ms
+two searches on depth alone (``depth_final``: ``TrackerConfig(depth_only_final=2)``), with
+that and the depth fit after each update (``fit``: ``fit_gates_m=FIT_GATES``, one
+re-rendering ICP iteration; the Insert-One controllers' setting) and with depth only, with
+both cameras and with the first alone. Frames are rendered once beforehand; only the tracker is timed: wall ms
 and CPU ms (process time) per frame. Errors: translation (mm) and rotation (deg) of
 T_BO against the simulator's ground truth (``pose_error``), median and 90th percentile
 over the frames. Prints progress to stderr and one JSON object as the last line of stdout.
@@ -42,6 +43,9 @@ from percept.perception.tracker_model import build_view_model, concat_meshes
 from percept.perception.tracker_testing import LOOK_AT, perturb, show, tracker_cameras, tracking_env
 from percept.sim.cameras import DepthNoise
 
+
+#: The depth fit's gates (m) in the ``fit`` mode: one projective ICP iteration per frame.
+FIT_GATES = (0.003,)
 
 #: Motion per frame along the path: slide (m), yaw (rad), lift (m), tilt (rad).
 SLIDE, YAW, LIFT, TILT = 0.0007, np.deg2rad(1.0), 0.0005, np.deg2rad(0.3)
@@ -128,6 +132,7 @@ def main(argv: list[str] | None = None) -> dict:
         cams_all = tracker_cameras(frames[0][0])
         for cams_name, cams in (("2cam", cams_all), ("1cam", cams_all[:1])):
             for mode, cfg in (("depth+region", TrackerConfig()), ("depth+region,depth_final", TrackerConfig(depth_only_final=2)),
+                              ("depth+region,depth_final,fit", TrackerConfig(depth_only_final=2, fit_gates_m=FIT_GATES)),
                               ("depth", TrackerConfig(use_region=False))):
                 key = f"{seq}/{cams_name}/{mode}"
                 print(f"[tracker] {key}", file=sys.stderr, flush=True)

@@ -3,9 +3,9 @@ description: >-
   the same windmill impedance search.
 params:
   demo: demos/insert_one.json
-  tracker: {depth_only_final: 2}   # the last 2 of 5 searches on depth alone: the region term's edges are biased ~1 px (README, Insert-One)
+  tracker: {depth_only_final: 2, fit_gates_m: [0.003]}   # the last 2 of 5 searches on depth alone (the region term's edges are biased ~1 px), then one depth-fit iteration (README, Insert-One)
   regrasp: {depth_m: 0.002}          # ours: a part > 2 mm deeper in the fingers than demonstrated is put down and picked again (README)
-  pick_tracker: {depth_only_final: 0}   # ours: ICG's schedule (region term in every search) while finding and picking the part (README)
+  pick_tracker: {depth_only_final: 0, fit_gates_m: []}   # ours: ICG's schedule (region term in every search, no depth fit) while finding and picking the part (README)
   repick: {max_repicks: 1}             # ours: a part knocked out of the hand is found on the table and picked again (README)
   grasp: {hold_below_m: 0.015}         # ours: hold at 15 mm below the part's width, not shut: the same 30 N squeeze, and fingers that lose the part stop there (README)
 env:

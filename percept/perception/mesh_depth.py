@@ -25,14 +25,19 @@ from percept.geometry.se3 import inv_pose, se3_exp
 from percept.perception.tracker_geometry import robust_weights
 
 
-def rasterize(vertices: np.ndarray, faces: np.ndarray, T_CO: np.ndarray, K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
+def rasterize(vertices: np.ndarray, faces: np.ndarray, T_CO: np.ndarray, K: Intrinsics,
+              cull_back: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(Z, face): (H, W) z-depth (m, camera z) of the mesh (vertices (V, 3) in O, faces (F, 3))
     at ``T_CO``, ``inf`` where the mesh is not seen, and (H, W) the index of the face seen
-    there (-1: none). Triangles reaching behind the camera are left out."""
+    there (-1: none). Triangles reaching behind the camera are left out; with ``cull_back``
+    also those facing away from it (half the work; right only for closed meshes wound
+    counter-clockwise seen from outside, whose back faces are always hidden)."""
     P = np.asarray(vertices, float) @ T_CO[:3, :3].T + T_CO[:3, 3]
     faces = np.asarray(faces, np.int64)
     tri = P[faces]
     front = (tri[:, :, 2] > 1e-3).all(axis=1)
+    if cull_back:
+        front &= np.einsum("ij,ij->i", np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), tri[:, 0]) < 0
     face_id, tri = np.nonzero(front)[0], tri[front]
     Z = np.full((K.height, K.width), np.inf)
     I = np.full((K.height, K.width), -1, np.int64)
@@ -84,7 +89,8 @@ class DepthFitConfig:
     sigma_m: residual scale (m) of the Huber weights, huber_k in sigmas. reg_translation /
     reg_rotation: Tikhonov damping on each step (in the normalised units of the residuals:
     1/m^2 and 1/rad^2 times sigma^2). min_pixels: fewer pairs than this over all views stops
-    the fit where it is."""
+    the fit where it is. cull_back: render without back faces (twice as fast; closed meshes
+    wound counter-clockwise only, see :func:`rasterize`)."""
 
     gates_m: tuple[float, ...] = (0.006, 0.004, 0.003, 0.002, 0.0015, 0.001, 0.001, 0.001)
     sigma_m: float = 0.001
@@ -92,6 +98,7 @@ class DepthFitConfig:
     reg_translation: float = 1e-2
     reg_rotation: float = 1e-3
     min_pixels: int = 12
+    cull_back: bool = False
 
     def __post_init__(self) -> None:
         if not self.gates_m or min(self.gates_m) <= 0 or self.sigma_m <= 0 or self.min_pixels < 6:
@@ -128,7 +135,7 @@ def fit_to_depth(T_BO: np.ndarray, views: list[DepthView], vertices: np.ndarray,
         n_pairs = 0
         for v in views:
             T_CO = inv_pose(v.T_BC) @ T
-            Z, I = rasterize(V, F, T_CO, v.K)
+            Z, I = rasterize(V, F, T_CO, v.K, cfg.cull_back)
             D = np.asarray(v.depth, float)
             with np.errstate(invalid="ignore"):
                 pair = (I >= 0) & (D > 0) & (np.abs(D - Z) < gate)

@@ -72,6 +72,12 @@ class TrackerConfig:
       connector) or the fingers, about 1-2 mm at 320 px and 0.5 m; its wide basin steers
       the early searches and the depth term alone places the final pose (README,
       Insert-One, "T_EO noise").
+    fit_gates_m: after the Gauss-Newton of each update, fit the pose to the measured depth by
+      re-rendering the mesh (:func:`~percept.perception.mesh_depth.fit_to_depth`, one
+      projective ICP iteration per entry, pixels paired within the entry, m; empty = off, the
+      default). Our addition: the sparse surface points of the nearest precomputed view leave
+      the pose of a part half hidden by the fingers ~1 deg off; every pixel of the exact
+      render brings it to ~0.1 mm / 0.3 deg (benchmarks/tracker.py). Needs the model's faces.
     """
 
     corr_iterations: int = 5
@@ -96,6 +102,7 @@ class TrackerConfig:
     lost_score: float = 0.3
     min_correspondences: int = 20
     depth_only_final: int = 0
+    fit_gates_m: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if not (self.use_depth or self.use_region):
@@ -108,6 +115,8 @@ class TrackerConfig:
                 raise ValueError(f"TrackerConfig.{key} needs at least one value, all > 0, got {v!r}")
         if self.robust not in ("huber", "tukey"):
             raise ValueError(f"TrackerConfig.robust must be 'huber' or 'tukey', got {self.robust!r}")
+        if any(g <= 0 for g in self.fit_gates_m):
+            raise ValueError(f"TrackerConfig.fit_gates_m must be > 0, got {self.fit_gates_m}")
         if self.depth_only_final < 0:
             raise ValueError(f"TrackerConfig.depth_only_final must be >= 0, got {self.depth_only_final}")
         if self.region_samples < 4:
@@ -234,6 +243,8 @@ class Tracker:
         frames = self.frames(images, masks=masks)
         T_prev = self.T_BO.copy()
         T, n_d, n_r = self.refine(frames, T_prev)
+        if self.cfg.fit_gates_m and n_d > 0:
+            T = self._fit_depth(frames, T)
         score = self.score(frames, T)
         n_ok = n_d + n_r
         if score < self.cfg.lost_score or n_ok < self.cfg.min_correspondences:
@@ -278,6 +289,16 @@ class Tracker:
                 xi = np.linalg.solve(H, -g)
                 T = T @ se3_exp(xi)
         return T, n_d, n_r
+
+    def _fit_depth(self, frames: list[_Frame], T_BO: np.ndarray) -> np.ndarray:
+        """``cfg.fit_gates_m``'s depth fit of ``T_BO`` on the frames with depth."""
+        from percept.perception.mesh_depth import DepthFitConfig, DepthView, fit_to_depth
+
+        if self.model.faces is None:
+            raise ValueError("TrackerConfig.fit_gates_m needs a view model built with its faces")
+        views = [DepthView(f.cam.K, f.cam.T_BC, np.asarray(f.depth, float), f.mask) for f in frames if f.depth is not None]
+        cfg = DepthFitConfig(gates_m=tuple(self.cfg.fit_gates_m), sigma_m=self.cfg.depth_sigma_m / 2, cull_back=True)
+        return fit_to_depth(T_BO, views, self.model.vertices, self.model.faces, cfg)[0]
 
     # --- correspondences ----------------------------------------------------------------
     def _view(self, cam: TrackerCamera, T_BO: np.ndarray) -> int:

@@ -63,6 +63,7 @@ class ViewModel:
       normals, perpendicular to the view direction.
     center: (3,) bounding-box centre; radius: bounding-sphere radius (m).
     vertices: (N, 3) mesh vertices (used to place hypotheses on a plane).
+    faces: (F, 3) the mesh's triangles (the depth fit re-renders the mesh; None: not kept).
     """
 
     directions: np.ndarray
@@ -75,6 +76,7 @@ class ViewModel:
     center: np.ndarray
     radius: float
     vertices: np.ndarray
+    faces: np.ndarray | None = None
 
     def closest_view(self, direction_O: np.ndarray) -> int:
         """Index of the view whose direction is closest to ``direction_O`` (3,), frame O."""
@@ -212,4 +214,4 @@ def build_view_model(vertices: np.ndarray, faces: np.ndarray,
         n3 = cn[:, :1] * a + cn[:, 1:] * b
         m = len(idx)
         cont[k, :m], cont_n[k, :m], cont_ok[k, :m] = pts, n3, True
-    return ViewModel(dirs, surf, surf_n, surf_ok, cont, cont_n, cont_ok, center, radius, V)
+    return ViewModel(dirs, surf, surf_n, surf_ok, cont, cont_n, cont_ok, center, radius, V, F)
