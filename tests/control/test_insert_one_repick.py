@@ -91,13 +91,15 @@ def test_otherwise_a_lost_track_still_fails(params, width):
 
 
 def test_the_pick_runs_the_full_tracker_schedule_and_the_alignment_the_depth_final_one():
-    """The controllers' config: ICG's schedule (the region term in every search) while the part
-    is found and picked, the last 2 searches on depth from the alignment on."""
+    """The controllers' config: ICG's schedule (the region term in every search, no depth fit)
+    while the part is found and picked, the last 2 searches on depth and one depth-fit
+    iteration from the alignment on."""
     from percept.eval.catalog import Catalog
 
     for name in ("insert_one", "insert_one_wo_ics", "insert_one_dc"):
         p = Catalog().controller(name).params
-        assert p["pick_tracker"] == {"depth_only_final": 0} and p["tracker"]["depth_only_final"] == 2
+        assert p["pick_tracker"] == {"depth_only_final": 0, "fit_gates_m": []}
+        assert p["tracker"]["depth_only_final"] == 2 and p["tracker"]["fit_gates_m"] == [0.003]
         assert p["repick"]["max_repicks"] == 1 and p["grasp"]["hold_below_m"] == pytest.approx(0.015)
 
 

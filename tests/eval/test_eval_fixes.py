@@ -126,7 +126,7 @@ def test_fingerprint_hashes_resolved_values_not_how_they_were_written():
         "cells": [{"task": "default", "controller": "direct", "perturb": "k"}]}).cells[0]
     assert spelled.fingerprint == bare.fingerprint
     assert bare.perturb.effects == [["knock", {"trans_mm": 10.0, "rot_deg": 10.0, "at_s": 0.2, "lift_mm": 10.0,
-                                               "distribution": "uniform"}]]
+                                               "distribution": "uniform", "max_penetration_mm": 0.2}]]
     assert bare.controller.params["v_insert"] == 0.01  # the Config default, recorded in suite.json
     changed = Catalog().suite({"name": "x", "tasks": {"default": {"env": {"control_hz": 25.0}}},
                                "cells": [{"task": "default", "controller": "direct"}]}).cells[0]
