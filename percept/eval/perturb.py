@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from percept.geometry.se3 import make_pose
-from percept.geometry.so3 import mat_to_euler_xyz, rot_y, so3_exp
+from percept.geometry.so3 import mat_to_euler_xyz, rot_y, rot_z, so3_exp
 from percept.strict import ConfigError, from_dict
 from percept.util.registry import Registry
 
@@ -342,6 +342,46 @@ class KnockHook:
         self.done = True
         return {"knock": {"t": obs.t, "dx_mm": 1e3 * dx, "dz_mm": 1e3 * dz, "rot_deg": float(np.rad2deg(ang)),
                           "waited_s": obs.t - self.first_t}}
+
+
+@EFFECTS.register("drop")
+@dataclass
+class Drop:
+    """The held part falls out of the hand: at the first control step at or after ``at_s`` at
+    which the object is held (both pads touch it) and at least ``lift_mm`` above its resting
+    height on the table, it is put down at rest on the table at ``xy_mm`` (world, mm), upright
+    and turned by ``yaw_deg`` about the vertical, and stopped; the fingers then close on
+    nothing. A deterministic stand-in for a part slipping out of the grasp (where a real one
+    lands is chaotic), for the re-pick's tests; the default spot is in view of Insert-One's
+    two cameras, clear of the table start's area and the receptacle."""
+
+    xy_mm: tuple[float, float] = (168.0, -6.0)
+    yaw_deg: float = 0.0
+    at_s: float = 0.2
+    lift_mm: float = 10.0
+
+    def hook(self) -> "DropHook":
+        return DropHook(self)
+
+
+class DropHook:
+    def __init__(self, p: Drop):
+        self.p, self.done = p, False
+
+    def before_reset(self, env, rng: np.random.Generator) -> None:
+        pass
+
+    def after_step(self, env, obs, rng: np.random.Generator) -> dict | None:
+        if self.done or obs.t < self.p.at_s:
+            return None
+        info = env.info()
+        rest_z = -float(env.part.obj.bounds()[0, 2])
+        if not info.finger_contact or info.T_BO[2, 3] - rest_z < self.p.lift_mm * 1e-3:
+            return None
+        self.done = True
+        x, y = (1e-3 * float(v) for v in self.p.xy_mm)
+        env.place_object(make_pose(rot_z(np.deg2rad(self.p.yaw_deg)), [x, y, rest_z + 0.0005]))
+        return {"drop": {"t": obs.t, "x_mm": 1e3 * x, "y_mm": 1e3 * y, "yaw_deg": float(self.p.yaw_deg)}}
 
 
 def _appearance(env: dict) -> dict:

@@ -397,6 +397,12 @@ class InsertionEnv:
             finger_contact=len(pad_ids) == 2,
         )
 
+    def place_object(self, T_BO: np.ndarray) -> None:
+        """Put the object at ``T_BO`` (world) and stop it: a part falling out of the hand,
+        for perturbations only."""
+        self._set_object(np.asarray(T_BO, float))
+        mujoco.mj_forward(self.model, self.data)
+
     def displace_object_in_hand(self, T_E_delta: np.ndarray, max_penetration: float | None = None) -> bool:
         """Move the held object by ``T_E_delta`` (a pose expressed in frame E, applied on
         the left of T_EO) and stop it: an external knock, for perturbations only.

@@ -295,8 +295,9 @@ def test_a_part_held_off_the_demonstrated_grasp_is_aligned_to_the_truth():
 def test_a_part_held_too_deep_in_the_fingers_is_put_down_and_picked_again():
     """Table II's T_EO cell, episode 11: the part sits 8.1 mm deeper between the fingers than
     demonstrated; aligned to 0.05 mm / 0.07 deg it stopped 5.6 mm short with a pad on the
-    receptacle. With the regrasp (the controllers' config) it is set down on the table,
-    picked again by eq. 3 and seats (~15 s)."""
+    receptacle. With the regrasp (the controllers' config) the in-hand depth is seen over the
+    2 mm limit (3.1 mm at the first iteration with the tracker's depth fit; 8.1 mm one iteration
+    later without it), it is set down on the table, picked again by eq. 3 and seats (~15 s)."""
     from percept.eval.catalog import Catalog
     from percept.eval.runner import EpisodeJob, episode_seed, run_episode
 
@@ -304,7 +305,7 @@ def test_a_part_held_too_deep_in_the_fingers_is_put_down_and_picked_again():
     rec = run_episode(EpisodeJob(cat.task("amp15"), cat.controller("insert_one"), cat.perturb("in_hand_noise"), 11,
                                  episode_seed(0, "amp15", 11), "fp"))
     tr = rec["trace"]
-    assert tr["regrasp"] == [1.0] and max(tr["in_hand_depth_mm"]) > 6.0
+    assert tr["regrasp"] == [1.0] and max(tr["in_hand_depth_mm"]) > 2.0  # RegraspConfig.depth_m
     phases = [p for _, p in rec["phases"]]
     assert "put_down" in phases and "release" in phases and "descend_grasp" in phases
     assert tr["grasp_shift_mm"][0] < 1.0  # held as demonstrated again

@@ -103,11 +103,11 @@ def test_the_pick_runs_the_full_tracker_schedule_and_the_alignment_the_depth_fin
         assert p["repick"]["max_repicks"] == 1 and p["grasp"]["hold_below_m"] == pytest.approx(0.015)
 
 
-def _table1(task: str, perturb: str, episode: int, params: dict | None = None, throw: bool = False) -> dict:
+def _table1(task: str, perturb: str, episode: int, params: dict | None = None, drop: dict | None = None) -> dict:
     """Episode ``episode`` of Insert-One Table I's cell (``insert_one``, this repository's suite).
-    ``throw``: the knock unchecked, as the world once applied it: displaced into the table, the
-    part is thrown out of the hand (``Knock.max_penetration_mm``; a way to make a part leave
-    the hand for the re-pick to find, not physics)."""
+    ``drop``: the cell's knock replaced by the ``drop`` perturbation with these parameters (the
+    part falls out of the hand once lifted and lies on the table: the re-pick's case, made
+    deterministic; where a part thrown out by physics lands is chaotic)."""
     import dataclasses
 
     from percept.eval.catalog import Catalog
@@ -117,8 +117,8 @@ def _table1(task: str, perturb: str, episode: int, params: dict | None = None, t
     job = next(j for j in suite_jobs(suite) if j.controller.name == "insert_one" and j.task.name == task
                and j.perturb.name == perturb and j.episode == episode)
     job.controller = dataclasses.replace(job.controller, params=deep_merge(job.controller.params, params or {}))
-    if throw:
-        effects = [[k, {**p, "max_penetration_mm": 1e9} if k == "knock" else p] for k, p in job.perturb.effects]
+    if drop is not None:
+        effects = [[k, p] for k, p in job.perturb.effects if k != "knock"] + [["drop", drop]]
         job.perturb = dataclasses.replace(job.perturb, effects=effects)
     return run_episode(job)
 
@@ -136,21 +136,15 @@ def test_a_plug_adapter_keeps_its_track_through_the_lift_with_the_full_schedule(
 
 
 @pytest.mark.slow
-def test_a_gear_knocked_out_of_the_hand_is_found_on_the_table_and_picked_again():
-    """Table I, gear, episode 9, with the knock unchecked (``throw``): displaced 1.4 mm / -8.8 mm /
-    -7 deg while lifted only 10 mm, the gear is put 3 mm into the table and the penalty contact
-    throws it out of the hand within one control period (the world now refuses such a knock and
-    applies it once the part is clear: ``test_a_knock_never_puts_the_part_into_anything``); the
-    fingers close to 46 mm on a 64 mm gear. Without the re-pick the episode ends
-    there (TrackLost); with it the hand goes home, the gear is found where it landed and
-    picked again, and it seats. Run with the fingers commanded fully shut (``hold_below_m``
-    0), the gear lands at (168, -6) mm; with the controllers' 15 mm hold it flies elsewhere
-    (~31 cm from the shaft) and is not found (README): where a thrown gear lands is chaotic,
-    so this tests the re-pick itself on the landing it can reach (~50 s)."""
-    shut = {"grasp": {"hold_below_m": 0.0}}
-    rec = _table1("spur_gear_shaft", "gear_knock", 9, {**shut, "repick": {"max_repicks": 0}}, throw=True)
+def test_a_gear_that_falls_out_of_the_hand_is_found_on_the_table_and_picked_again():
+    """Table I, gear, episode 9, with the part falling out of the hand once lifted (``drop``: it
+    lies on the table at (168, -6) mm, where a gear thrown out by the old knock once landed).
+    Without the re-pick the episode ends there (TrackLost); with it the hand goes home, the
+    gear is found where it lies and picked again, and it seats (~50 s)."""
+    rec = _table1("spur_gear_shaft", "gear_knock", 9, {"repick": {"max_repicks": 0}}, drop={})
     assert rec["failure"].startswith("controller raised: TrackLost: tracker lost the object"), rec["failure"]
-    rec = _table1("spur_gear_shaft", "gear_knock", 9, shut, throw=True)
+    rec = _table1("spur_gear_shaft", "gear_knock", 9, None, drop={})
+    assert [e for e in rec["events"] if "drop" in e], rec["events"]
     assert rec["trace"]["repick"] == [1.0]
     phases = [p for _, p in rec["phases"]]
     assert "go_home" in phases and phases.count("descend_grasp") == 2
@@ -173,16 +167,15 @@ def test_the_pick_holds_below_the_part_instead_of_shut_when_asked():
 
 
 @pytest.mark.slow
-def test_fingers_that_lose_a_knocked_gear_open_again_for_the_repick():
-    """Table I, gear, episode 0: the knock unchecked (7.9 / -8.8 mm, 9 deg, into the table)
-    throws the gear ~20 cm.
-    Commanded fully shut on nothing, the fingers once crossed each other (-16 mm) and locked,
-    so the re-pick could not open them ("the fingers did not open again"); with the finger
-    limits as stiff as their coupling (percept/sim/robot.py) they stop where the pads meet,
-    open, and the gear is found on the table, picked again and seated, whether the pick
-    holds 15 mm below the gear's width or fully shut (~100 s)."""
+def test_fingers_that_lose_the_gear_open_again_for_the_repick():
+    """Table I, gear, episode 0, the gear falling out of the hand once lifted (``drop``), the
+    pick commanded fully shut (``hold_below_m`` 0): the fingers close on nothing. They once
+    crossed each other (-16 mm) and locked there, so the re-pick could not open them ("the
+    fingers did not open again"); with the finger limits as stiff as their coupling
+    (percept/sim/robot.py) they stop where the pads meet, open, and the gear is found on the
+    table, picked again and seated, fully shut or held 15 mm below its width (~100 s)."""
     for params in ({"grasp": {"hold_below_m": 0.0}}, None):
-        rec = _table1("spur_gear_shaft", "gear_knock", 0, params, throw=True)
+        rec = _table1("spur_gear_shaft", "gear_knock", 0, params, drop={})
         assert rec["success"], (params, rec["failure"])
         assert rec["trace"]["repick"] == [1.0]
         assert [p for _, p in rec["phases"]].count("descend_grasp") == 2
