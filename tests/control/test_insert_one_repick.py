@@ -125,12 +125,12 @@ def _table1(task: str, perturb: str, episode: int, params: dict | None = None, d
 
 @pytest.mark.slow
 def test_a_plug_adapter_keeps_its_track_through_the_lift_with_the_full_schedule():
-    """Table I, plug adapter at -45 deg, episode 10: with the depth-only final searches while
-    picking, the track fell below the lost score in the lift (score 0.28, ~70 depth points
-    left by the fingers); with ICG's schedule there it seats (~10 s each)."""
-    rec = _table1("nema_1_15", "yaw_m45", 10, {"pick_tracker": {"depth_only_final": 2}})
-    assert rec["failure"].startswith("controller raised: TrackLost: tracker lost the object"), rec["failure"]
-    assert "'grasp'" in rec["failure"]
+    """Table I, plug adapter at -45 deg, episode 10: the fingers leave ~70 depth points of the
+    lifted part. With the depth-only final searches while picking the track once fell below the
+    lost score in the lift (score 0.28; with the demo recorded before the tracker's depth fit);
+    with ICG's schedule there (the controllers' ``pick_tracker``) it keeps the track, and the
+    part seats (~10 s). Since the demo was re-recorded, 60 plug-adapter episodes picked on the
+    depth-final schedule lost none (README), so only the kept track is asserted here."""
     rec = _table1("nema_1_15", "yaw_m45", 10)
     assert rec["success"], rec["failure"]
 
