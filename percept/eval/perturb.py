@@ -314,6 +314,16 @@ class Knock:
         return KnockHook(self)
 
 
+def _held_and_lifted(env, t: float, at_s: float, lift_mm: float) -> bool:
+    """At time ``t`` >= ``at_s`` (s), both finger pads touch the object and it is at least
+    ``lift_mm`` above its resting height on the table (so, from a table start, picked up)."""
+    if t < at_s:
+        return False
+    info = env.info()
+    rest_z = -float(env.part.obj.bounds()[0, 2])
+    return bool(info.finger_contact) and info.T_BO[2, 3] - rest_z >= lift_mm * 1e-3
+
+
 class KnockHook:
     def __init__(self, p: Knock):
         self.p, self.done = p, False
@@ -324,11 +334,7 @@ class KnockHook:
         pass
 
     def after_step(self, env, obs, rng: np.random.Generator) -> dict | None:
-        if self.done or obs.t < self.p.at_s:
-            return None
-        info = env.info()
-        rest_z = -float(env.part.obj.bounds()[0, 2])
-        if not info.finger_contact or info.T_BO[2, 3] - rest_z < self.p.lift_mm * 1e-3:
+        if self.done or not _held_and_lifted(env, obs.t, self.p.at_s, self.p.lift_mm):
             return None
         if self.draw is None:  # drawn once, at the first chance (the episode's draws stay put)
             u = rng.uniform(-1, 1, 3) if self.p.distribution == "uniform" else rng.normal(0.0, 1.0, 3)
@@ -372,13 +378,10 @@ class DropHook:
         pass
 
     def after_step(self, env, obs, rng: np.random.Generator) -> dict | None:
-        if self.done or obs.t < self.p.at_s:
-            return None
-        info = env.info()
-        rest_z = -float(env.part.obj.bounds()[0, 2])
-        if not info.finger_contact or info.T_BO[2, 3] - rest_z < self.p.lift_mm * 1e-3:
+        if self.done or not _held_and_lifted(env, obs.t, self.p.at_s, self.p.lift_mm):
             return None
         self.done = True
+        rest_z = -float(env.part.obj.bounds()[0, 2])
         x, y = (1e-3 * float(v) for v in self.p.xy_mm)
         env.place_object(make_pose(rot_z(np.deg2rad(self.p.yaw_deg)), [x, y, rest_z + 0.0005]))
         return {"drop": {"t": obs.t, "x_mm": 1e3 * x, "y_mm": 1e3 * y, "yaw_deg": float(self.p.yaw_deg)}}
