@@ -314,14 +314,18 @@ class Knock:
         return KnockHook(self)
 
 
+def _rest_height(env) -> float:
+    """Height (m) of the object's origin when it stands upright on the table."""
+    return -float(env.part.obj.bounds()[0, 2])
+
+
 def _held_and_lifted(env, t: float, at_s: float, lift_mm: float) -> bool:
     """At time ``t`` >= ``at_s`` (s), both finger pads touch the object and it is at least
     ``lift_mm`` above its resting height on the table (so, from a table start, picked up)."""
     if t < at_s:
         return False
     info = env.info()
-    rest_z = -float(env.part.obj.bounds()[0, 2])
-    return bool(info.finger_contact) and info.T_BO[2, 3] - rest_z >= lift_mm * 1e-3
+    return bool(info.finger_contact) and info.T_BO[2, 3] - _rest_height(env) >= lift_mm * 1e-3
 
 
 class KnockHook:
@@ -381,9 +385,8 @@ class DropHook:
         if self.done or not _held_and_lifted(env, obs.t, self.p.at_s, self.p.lift_mm):
             return None
         self.done = True
-        rest_z = -float(env.part.obj.bounds()[0, 2])
         x, y = (1e-3 * float(v) for v in self.p.xy_mm)
-        env.place_object(make_pose(rot_z(np.deg2rad(self.p.yaw_deg)), [x, y, rest_z + 0.0005]))
+        env.place_object(make_pose(rot_z(np.deg2rad(self.p.yaw_deg)), [x, y, _rest_height(env) + 0.0005]))
         return {"drop": {"t": obs.t, "x_mm": 1e3 * x, "y_mm": 1e3 * y, "yaw_deg": float(self.p.yaw_deg)}}
 
 

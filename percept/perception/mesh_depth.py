@@ -22,7 +22,7 @@ import numpy as np
 
 from percept.geometry.camera import Intrinsics
 from percept.geometry.se3 import inv_pose, se3_exp
-from percept.perception.tracker_geometry import robust_weights
+from percept.perception.tracker_geometry import depth_points_at, robust_weights
 
 
 def rasterize(vertices: np.ndarray, faces: np.ndarray, T_CO: np.ndarray, K: Intrinsics,
@@ -144,10 +144,9 @@ def fit_to_depth(T_BO: np.ndarray, views: list[DepthView], vertices: np.ndarray,
             row, col = np.nonzero(pair)
             if len(row) == 0:
                 continue
-            ray = np.stack([(col + 0.5 - v.K.cx) / v.K.fx, (row + 0.5 - v.K.cy) / v.K.fy, np.ones(len(row))], axis=1)
             T_OC = inv_pose(T_CO)
-            q = (ray * D[row, col][:, None]) @ T_OC[:3, :3].T + T_OC[:3, 3]   # measured, in O
-            p = (ray * Z[row, col][:, None]) @ T_OC[:3, :3].T + T_OC[:3, 3]   # rendered, in O
+            q = depth_points_at(D, v.K, col, row) @ T_OC[:3, :3].T + T_OC[:3, 3]  # measured, in O
+            p = depth_points_at(Z, v.K, col, row) @ T_OC[:3, :3].T + T_OC[:3, 3]  # rendered, in O
             n = nO[I[row, col]]
             r = np.einsum("ij,ij->i", n, p - q) / s
             J = np.concatenate([n, np.cross(p, n)], axis=1) / s

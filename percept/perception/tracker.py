@@ -27,6 +27,7 @@ import numpy as np
 
 from percept.geometry.camera import Intrinsics
 from percept.geometry.se3 import inv_pose, se3_exp
+from percept.perception.mesh_depth import DepthFitConfig, DepthView, fit_to_depth
 from percept.perception.tracker_model import ViewModel
 from percept.perception.tracker_geometry import depth_points_at, project_with_jacobian, robust_weights
 from percept.perception.tracker_region import (ColourHistograms, edge_distribution, gather_pixels, line_samples,
@@ -195,6 +196,8 @@ class Tracker:
         self.T_BO: np.ndarray | None = None
         self.hists = {c.name: ColourHistograms(self.cfg.hist_bins) for c in self.cameras}
         self.status = "uninitialised"
+        self._fit_cfg = (DepthFitConfig(gates_m=tuple(self.cfg.fit_gates_m), sigma_m=self.cfg.depth_sigma_m / 2,
+                                        cull_back=True) if self.cfg.fit_gates_m else None)
 
     def set_pose(self, T_BO: np.ndarray, frames: list[_Frame] | None = None) -> None:
         """Start (or restart) tracking from ``T_BO``. The colour histograms are relearnt at
@@ -292,13 +295,10 @@ class Tracker:
 
     def _fit_depth(self, frames: list[_Frame], T_BO: np.ndarray) -> np.ndarray:
         """``cfg.fit_gates_m``'s depth fit of ``T_BO`` on the frames with depth."""
-        from percept.perception.mesh_depth import DepthFitConfig, DepthView, fit_to_depth
-
         if self.model.faces is None:
             raise ValueError("TrackerConfig.fit_gates_m needs a view model built with its faces")
         views = [DepthView(f.cam.K, f.cam.T_BC, np.asarray(f.depth, float), f.mask) for f in frames if f.depth is not None]
-        cfg = DepthFitConfig(gates_m=tuple(self.cfg.fit_gates_m), sigma_m=self.cfg.depth_sigma_m / 2, cull_back=True)
-        return fit_to_depth(T_BO, views, self.model.vertices, self.model.faces, cfg)[0]
+        return fit_to_depth(T_BO, views, self.model.vertices, self.model.faces, self._fit_cfg)[0]
 
     # --- correspondences ----------------------------------------------------------------
     def _view(self, cam: TrackerCamera, T_BO: np.ndarray) -> int:

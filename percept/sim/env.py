@@ -422,12 +422,14 @@ class InsertionEnv:
         mujoco.mj_forward(m, d)
         if max_penetration is None:
             return True
-        pads = self._object_contacts(self._is_pad_geom)
-        if pads.any() and d.contact.dist[: d.ncon][pads].min() < -max_penetration:
-            d.qpos[self.ee.finger_qadr] += -float(d.contact.dist[: d.ncon][pads].min())
+        def deepest(contacts: np.ndarray) -> float:  # deepest overlap (m, >= 0) among these contacts
+            return float(max(0.0, -d.contact.dist[: d.ncon][contacts].min())) if contacts.any() else 0.0
+
+        pad_overlap = deepest(self._object_contacts(self._is_pad_geom))
+        if pad_overlap > max_penetration:
+            d.qpos[self.ee.finger_qadr] += pad_overlap
             mujoco.mj_forward(m, d)
-        on_obj = self._is_obj_geom[d.contact.geom[: d.ncon]].any(axis=1)
-        if on_obj.any() and d.contact.dist[: d.ncon][on_obj].min() < -max_penetration:
+        if deepest(self._is_obj_geom[d.contact.geom[: d.ncon]].any(axis=1)) > max_penetration:
             mujoco.mj_setState(m, d, saved, spec)
             mujoco.mj_forward(m, d)
             return False
