@@ -136,9 +136,13 @@ class SiameseNet(nn.Module):
     def forward(self, image_a: torch.Tensor, image_b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Images A (bottleneck) and B (live), (N, C, H, W) each -> t (N, 3) m and unit q
         (N, 4) (w, x, y, z): the motion D of A relative to B in the bottleneck frame E*."""
-        both = self.features(torch.cat([image_a, image_b], 0))
-        fa, fb = both.chunk(2, 0)
-        out = self.fc(fa - fb)
+        fa, fb = self.features(torch.cat([image_a, image_b], 0)).chunk(2, 0)
+        return self.head(fa, fb)
+
+    def head(self, features_a: torch.Tensor, features_b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Branch features of A and B, (N, F) each (:meth:`features`) -> (t, q) as :meth:`forward`
+        (a fixed bottleneck image's features can be computed once)."""
+        out = self.fc(features_a - features_b)
         t = out[:, :3] * self.config.t_scale
         q = F.normalize(out[:, 3:] + out.new_tensor([1.0, 0.0, 0.0, 0.0]), dim=1)
         return t, q

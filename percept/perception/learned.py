@@ -194,6 +194,7 @@ class Reference:
 
     input: torch.Tensor
     window: tuple[int, int] | None = None
+    features: torch.Tensor | None = None  # (1, F) branch features of ``input``, computed once
 
 
 class PoseOffsetEstimator(_Predictor):
@@ -214,15 +215,23 @@ class PoseOffsetEstimator(_Predictor):
 
     def _input(self, rgb: np.ndarray, corners: np.ndarray | None, window: tuple[int, int] | None,
                camera_preset: str | None) -> torch.Tensor:
+        if self.masked and corners is None:
+            raise ValueError(f"{self.path}: an M_ei (OBB-masked) model needs the box corners of each image")
+        if self.crop is not None:
+            # crop first, then convert and mask the window only: the same values as masking and
+            # cropping the whole frame (tests), 3 ms less per call at 640 x 480. The mask is drawn
+            # on the whole frame (cv2's rasterisation of a clipped polygon is not shift-invariant)
+            check_input(np.asarray(rgb), self.meta, camera_preset)
+            (r, c), (h, w) = window, self.crop
+            x = image_to_tensor(np.asarray(rgb)[r:r + h, c:c + w])
+            if self.masked:
+                x = x * crop_image(obb_mask(corners, *self.image_size), window, self.crop)
+            return x[None].contiguous()
         x = image_to_tensor(rgb)
         check_input(x, self.meta, camera_preset)
         if self.masked:
-            if corners is None:
-                raise ValueError(f"{self.path}: an M_ei (OBB-masked) model needs the box corners of each image")
             x = x * obb_mask(corners, *self.image_size)
-        if self.crop is None:
-            return network_input(x, self.network_size)[None]
-        return crop_image(x, window, self.crop)[None].contiguous()
+        return network_input(x, self.network_size)[None]
 
     def reference(self, rgb: np.ndarray, corners: np.ndarray | None = None,
                   camera_preset: str | None = None) -> Reference:
@@ -246,7 +255,9 @@ class PoseOffsetEstimator(_Predictor):
             raise ValueError(f"reference input of shape {tuple(ref.input.shape)}, expected {tuple(b.shape)}")
         use_threads(self.threads)
         with torch.no_grad():
-            t, q = self.model(ref.input, b)
+            if ref.features is None:
+                ref.features = self.model.features(ref.input)
+            t, q = self.model.head(ref.features, self.model.features(b))
         T = self.model.to_ee(t, q)[0]  # from the network's pivot frame to E
         return PoseOffset(T_delta=T.numpy(), t=T[:3, 3].numpy(), q=mat_to_quat(T[:3, :3]).numpy())
 

@@ -88,6 +88,17 @@ def test_bin2_is_a_2x2_box_average():
         bin2(a[:3])
 
 
+def test_bin2_uint8_rounds_exactly_as_the_float_mean():
+    # every remainder of the 2 x 2 sum (0-3, halves to even) and the 255 end
+    rng = np.random.default_rng(1)
+    a = np.concatenate([rng.integers(0, 256, (64, 80, 3)), np.full((2, 80, 3), 255)]).astype(np.uint8)
+    want = np.rint(a.reshape(33, 2, 40, 2, 3).astype(np.float64).mean((1, 3))).astype(np.uint8)
+    np.testing.assert_array_equal(bin2(a), want)
+    half = np.array([[1, 2], [0, 0]], np.uint8)  # sums 3 / 4 = 0.75 ... and 2 / 4 = 0.5 -> 0 (even)
+    assert bin2(half)[0, 0] == 1 and bin2(np.array([[1, 1], [0, 0]], np.uint8))[0, 0] == 0
+    assert bin2(np.array([[3, 3], [0, 0]], np.uint8))[0, 0] == 2  # 1.5 -> 2 (even)
+
+
 def test_bottleneck_file_round_trip_and_errors(tmp_path):
     p = tmp_path / "bn.npz"
     with pytest.raises(FileNotFoundError, match="ea_ctfvs_capture"):

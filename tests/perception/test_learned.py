@@ -194,10 +194,13 @@ def test_crop_model_equals_module_on_training_crops(roots, tmp_path, masked):
     assert abs(ref.window[0] + 16 - np.clip(c[1], 16, 48)) <= 0.5 and abs(ref.window[1] + 20 - np.clip(c[0], 20, 44)) <= 0.5
     assert torch.equal(ref.input, sample["image_a"][None])
     off = est(ref, sb["rgb"], sb["corners_uv"])
+    assert ref.features is not None  # A's branch features are kept for the next call
     with torch.no_grad():
         t, q = est.model(sample["image_a"][None], sample["image_b"][None])
     np.testing.assert_allclose(off.t, t[0].numpy(), atol=1e-6)
     np.testing.assert_allclose(off.q, q[0].numpy(), atol=1e-6)
+    again = est(ref, sb["rgb"], sb["corners_uv"])
+    np.testing.assert_array_equal(again.t, off.t)
     with pytest.raises(ValueError, match="needs the box corners"):
         est.reference(sa["rgb"])
 
