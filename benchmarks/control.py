@@ -16,7 +16,13 @@ controller's own calls (CPU, the networks on ``threads`` torch threads):
   pivot, the seated target lifted by the bottleneck height), also split about the true hole
   axis into lateral and axial mm, tilt and yaw deg (``bottleneck_planned_lateral_mm`` ...: the
   move presses on along the axis, so the axial part does not decide the insertion); and the
-  success count.
+  success count;
+* ``coarse_pivot_err_*`` / ``servo_pivot_err_*``: the same truth when the coarse move has
+  settled and when the Siamese loop hands over to the final alignment, taken at the net's
+  pivot (the receptacle as the hand sees it; mm, and the angle in deg), median.
+
+Episodes are eval.py's (:func:`percept.eval.episode_setup.open_episode`: the same seeds,
+perturbation draws and hooks).
 
 For the hybrid visual servoing controllers (``hybrid_vs``, ``pbvs``, ``hybrid_vs_threshold``,
 seed 002) the entry comes from ``benchmarks/hybrid_vs.py`` on their own task ``ring_hvs``
@@ -63,31 +69,23 @@ def _split_error(T: np.ndarray, goal: np.ndarray) -> tuple[float, float, float, 
 
 
 def run(controller: str, task: str, perturb: str, episode: int, params: dict | None = None) -> dict:
-    from percept.control import TaskKnowledge, make_controller
-    from percept.eval.catalog import Catalog
-    from percept.eval.perturb import apply_effects
-    from percept.eval.runner import _make_env, deep_merge, episode_seed
-    from percept.geometry.se3 import pose_error
+    from percept.eval.episode_setup import open_episode
+    from percept.geometry.se3 import error_in_frame, pose_error
     from percept.sim.parts.poses import bottleneck_pose
 
-    cat = Catalog()
-    spec, t_spec, p_spec = cat.controller(controller), cat.task(task), cat.perturb(perturb)
-    spec.params = {**spec.params, **(params or {})}
-    seed = episode_seed(0, task, episode)
-    env_dict, hooks = apply_effects(p_spec.effects, deep_merge(t_spec.env, spec.env), np.random.default_rng([seed, 1]))
-    env = _make_env(env_dict)
-    try:
-        for h in hooks:
-            h.before_reset(env, np.random.default_rng([seed, 1]))
-        obs = env.reset(seed)
+    with open_episode(task, controller, perturb, episode, params) as ep:
+        env, obs = ep.env, ep.obs
         try:
-            ctrl = make_controller(spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance), spec.params)
+            ctrl = ep.make_controller()
         except Exception as exc:  # noqa: BLE001 - e.g. no bottleneck of this part: counted, not fatal
             return {"ms": {}, "bottleneck_err": None, "iterations": None, "converged": False, "success": False,
                     "failure": f"setup: {type(exc).__name__}: {exc}"}
         ctrl.reset(obs)
         ms: dict[str, list[float]] = {}
         bn_err, bn_plan, failure, seen = None, None, None, set()
+        stages: dict[str, tuple[float, float]] = {}
+        bn = getattr(ctrl, "bn", None)
+        star = None if bn is None else env.receptacle_pose() @ bottleneck_pose(env.part, bn.height, 0.0)
         for _ in range(int(60 * env.cfg.control_hz)):
             phase_before = getattr(ctrl, "phase", "")
             n_vision = sum(len(v) for v in ctrl.trace().values())
@@ -104,6 +102,10 @@ def run(controller: str, task: str, perturb: str, episode: int, params: dict | N
             if key in seen or key == "motion":
                 ms.setdefault(key, []).append(dt_ms)
             seen.add(key)  # the first call of each vision kind warms torch up: not a control-rate figure
+            for stage, (a, b) in STAGES.items():  # the true error at the net's pivot after each stage
+                if star is not None and stage not in stages and phase_before == a and getattr(ctrl, "phase", "") == b:
+                    d, w = error_in_frame(env.info().T_BE, star, getattr(ctrl, "pivot_E", None))
+                    stages[stage] = (1e3 * float(np.linalg.norm(d)), float(np.rad2deg(np.linalg.norm(w))))
             if bn_err is None and getattr(ctrl, "phase", "") == "insert":
                 h = getattr(ctrl, "bn").height
                 goal = env.receptacle_pose() @ bottleneck_pose(env.part, h, 0.0)
@@ -119,12 +121,14 @@ def run(controller: str, task: str, perturb: str, episode: int, params: dict | N
             obs = env.step(act.command)
         info = env.info()
         return {"ms": ms, "bottleneck_err": bn_err, "bottleneck_planned_err": bn_plan, "iterations": getattr(ctrl, "iteration", None),
-                "converged": bool(getattr(ctrl, "converged", False)), "success": bool(info.seated), "failure": failure}
-    finally:
-        env.close()
+                "converged": bool(getattr(ctrl, "converged", False)), "success": bool(info.seated), "failure": failure,
+                "stages": stages}
 
 
 HVS = ("hybrid_vs", "pbvs", "hybrid_vs_threshold")
+#: EA-CTFVS stages whose end the run records (phase before -> after): the coarse move settled,
+#: the Siamese loop handing over to the final alignment
+STAGES = {"coarse": ("coarse", "fine"), "servo": ("fine", "align")}
 
 
 def hybrid_vs_entry(controller: str, episodes: int) -> dict:
@@ -225,7 +229,10 @@ def main() -> None:
                   "bottleneck_planned_err_deg_median": round(float(np.median(plan[:, 1])), 3) if len(plan) else None,
                   **{f"bottleneck_planned_{k}_median": round(float(np.median(plan[:, i])), 3) if len(plan) else None
                      for i, k in enumerate(("lateral_mm", "axial_mm", "tilt_deg", "yaw_deg"), start=2)},
-                  "bottleneck_planned_lateral_mm_max": round(float(np.max(plan[:, 2])), 3) if len(plan) else None}
+                  "bottleneck_planned_lateral_mm_max": round(float(np.max(plan[:, 2])), 3) if len(plan) else None,
+                  **{f"{st}_pivot_err_{u}_median": round(float(np.median(v)), 3) if v else None
+                     for st in STAGES for i, u in enumerate(("mm", "deg"))
+                     for v in [[r["stages"][st][i] for r in runs if st in r.get("stages", {})]]}}
         print(f"{c}: {json.dumps(out[c])}", flush=True)
     print(json.dumps(out))
 

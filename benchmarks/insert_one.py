@@ -27,30 +27,18 @@ import numpy as np
 
 
 def run(controller: str, task: str, perturb: str, episode: int) -> dict:
-    from percept.control import TaskKnowledge, make_controller
     from percept.control.insert_one_grasp import nearest_equivalent
     from percept.eval.catalog import Catalog
-    from percept.eval.perturb import apply_effects
-    from percept.eval.runner import _make_env, deep_merge, episode_seed
+    from percept.eval.episode_setup import open_episode
     from percept.geometry.se3 import inv_pose, pose_error
 
-    cat = Catalog()
+    p_spec = perturb
     if ":" in perturb:  # a perturbation defined inside a suite file
         suite_name, label = perturb.split(":", 1)
-        suite = cat.suite(suite_name)
-        p_spec = next(c.perturb for c in suite.cells if c.perturb.name == label)
-    else:
-        p_spec = cat.perturb(perturb)
-    spec, t_spec = cat.controller(controller), cat.task(task)
-    seed = episode_seed(0, task, episode)
-    rng = np.random.default_rng([seed, 1])
-    env_dict, hooks = apply_effects(p_spec.effects, deep_merge(t_spec.env, spec.env), rng)
-    env = _make_env(env_dict)
-    try:
-        for h in hooks:
-            h.before_reset(env, rng)
-        obs = env.reset(seed)
-        ctrl = make_controller(spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance), spec.params)
+        p_spec = next(c.perturb for c in Catalog().suite(suite_name).cells if c.perturb.name == label)
+    with open_episode(task, controller, p_spec, episode) as ep:
+        env, obs = ep.env, ep.obs
+        ctrl = ep.make_controller()
         t0 = time.perf_counter()
         ctrl.reset(obs)
         reset_ms = 1e3 * (time.perf_counter() - t0)
@@ -85,14 +73,12 @@ def run(controller: str, task: str, perturb: str, episode: int) -> dict:
             if act.done:
                 break
             obs = env.step(act.command)
-            for h in hooks:
-                h.after_step(env, obs, rng)
+            for h in ep.hooks:
+                h.after_step(env, obs, ep.rng)
         e_c = ctrl.trace().get("e_c", [])
         return {"reset_ms": reset_ms, "track_ms": track_ms, "step_ms": step_ms, "errs": errs,
                 "iterations": len(e_c), "final_e_c": e_c[-1] if e_c else None,
                 "success": bool(env.info().seated), "failure": failure}
-    finally:
-        env.close()
 
 
 def _stats(v) -> dict | None:

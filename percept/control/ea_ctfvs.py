@@ -99,6 +99,8 @@ def _box_turn_deg(corners: np.ndarray, ref_corners: np.ndarray) -> float:
 class EaCtfvsController:
     requires_oracle = False
     Config = EaCtfvsConfig
+    _last_box = None  # set per episode by reset (subclasses with their own reset start without)
+    n_detector = 0
 
     def __init__(self, knowledge: TaskKnowledge, cfg: EaCtfvsConfig):
         from percept.perception.learned import BoxKeypointDetector, BoxRefiner, PoseOffsetEstimator
@@ -124,21 +126,46 @@ class EaCtfvsController:
                              "the controller's env must render it")
         return img
 
-    def _detect(self, rgb: np.ndarray) -> np.ndarray | None:
+    def _detect(self, rgb: np.ndarray, T_BE: np.ndarray | None = None) -> np.ndarray | None:
         """The box corners (4, 2) px of the full frame (the best box, of the task's class unless
-        ``any_class``), or None."""
+        ``any_class``), or None. T_BE: the measured hand pose of this frame; given, and
+        ``track_box`` on, the detector looks only in a window around the last box when the hand
+        has moved little since (config), and over the whole frame when it finds nothing there."""
         small = bin2(rgb)
-        dets = self.detector(small, self.cfg.score_threshold)
-        if self.refiner is not None and dets:
-            dets = self.refiner(rgb, dets, small.shape[:2])
-        best = select_box(dets, self.class_id, self.cfg.any_class)
+        best = None
+        window = self._track_window(small.shape[:2], T_BE)
+        for win in ([window] if window is not None else []) + [None]:
+            dets = self.detector(small, self.cfg.score_threshold, window=win)
+            if self.refiner is not None and dets:
+                dets = self.refiner(rgb, dets, small.shape[:2])
+            best = select_box(dets, self.class_id, self.cfg.any_class)
+            self.n_detector += win is None
+            if best is not None:
+                break
+        self._last_box = None if best is None else (best.corners.copy(), None if T_BE is None else T_BE.copy())
         return None if best is None else 2.0 * best.corners  # bin2 halved the pixels (continuous coordinates scale exactly)
+
+    def _track_window(self, size: tuple[int, int], T_BE: np.ndarray | None) -> tuple[int, int, int, int] | None:
+        """(row, col, h, w) of the detector's window around the last box (320 x 240 px), or None
+        when tracking does not apply (off, no last box, or the hand moved too far since)."""
+        c = self.cfg
+        if not c.track_box or T_BE is None or self._last_box is None or self._last_box[1] is None:
+            return None
+        corners, T_last = self._last_box
+        d, a = pose_error(T_BE, T_last)
+        if 1e3 * d > c.track_max_mm or np.rad2deg(a) > c.track_max_deg:
+            return None
+        (H, W), (h, w) = size, c.track_window
+        u, v = corners.mean(0)
+        return (int(np.clip(round(v - h / 2), 0, H - h)), int(np.clip(round(u - w / 2), 0, W - w)), h, w)
 
     # --- episode --------------------------------------------------------------------
     def reset(self, obs: Observation) -> None:
         self.script = ScriptedInsertion(self.cfg, self.part.insertion_depth, self.k.dt, self.k.impedance.K_t)
         self.setpoint = obs.T_BE.copy()
         self.goal = obs.T_BE.copy()
+        self._last_box = None  # (corners in 320 x 240 px, the hand pose of their frame) for track_box
+        self.n_detector = 0  # frames whose detector ran over the whole frame (the rest in a window)
         self.phase = "detect" if self.cfg.coarse else "fine"
         self.iteration = self.attempts = 0
         self._reached_at: float | None = None
@@ -182,7 +209,7 @@ class EaCtfvsController:
 
     def _coarse(self, obs: Observation) -> Action:
         img = self._frame(obs)
-        corners = self._detect(img.rgb)
+        corners = self._detect(img.rgb, obs.T_BE)
         if corners is None:
             self.attempts += 1
             if self.attempts >= self.cfg.detect_attempts:
@@ -203,7 +230,7 @@ class EaCtfvsController:
     def _fine(self, obs: Observation) -> Action:
         c = self.cfg
         rgb = self._frame(obs).rgb
-        corners = self._detect(rgb)
+        corners = self._detect(rgb, obs.T_BE)
         if corners is None and (self.siamese.masked or not self.polarity_done):
             self.attempts += 1
             if self.attempts >= c.detect_attempts:
@@ -300,15 +327,17 @@ class EaCtfvsController:
         if self.align_steps >= self.cfg.align_refine:
             return self._start_insert(obs)
         img = self._frame(obs)
-        corners = self._detect(img.rgb)
+        corners = self._detect(img.rgb, obs.T_BE)
         if corners is None or img.depth is None:
             return self._start_insert(obs)
+        c = self.cfg
         try:
-            d_E = box_shift_E(corners, self.bn.corners, img.depth, obs.calib[self.cfg.camera],
-                              ref_origin_E=inv_pose(self.bn.T_KE)[:3, 3])
+            d_E = box_shift_E(corners, self.bn.corners, img.depth, obs.calib[c.camera],
+                              ref_origin_E=inv_pose(self.bn.T_KE)[:3, 3], stride=c.align_stride)
         except CoarseFailure:
             d_E = np.zeros(3)
-        turn = ecc_turn_deg(img.rgb, self.bn.rgb, self.bn.corners, img.depth) if self.cfg.align_turn == "ecc" else None
+        turn = (ecc_turn_deg(img.rgb, self.bn.rgb, self.bn.corners, img.depth, iterations=c.align_ecc_iterations)
+                if c.align_turn == "ecc" else None)
         if turn is None:
             turn = _box_turn_deg(corners, self.bn.corners)
         self._trace.setdefault("align_shift_mm", []).append(float(1e3 * np.linalg.norm(d_E)))

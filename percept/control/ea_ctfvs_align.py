@@ -33,15 +33,17 @@ from percept.sim.observation import CameraCalib
 
 
 def box_shift_E(live_corners: np.ndarray, ref_corners: np.ndarray, depth: np.ndarray, calib: CameraCalib,
-                axis_E: np.ndarray = np.array([0.0, 0.0, 1.0]), ref_origin_E: np.ndarray | None = None) -> np.ndarray:
+                axis_E: np.ndarray = np.array([0.0, 0.0, 1.0]), ref_origin_E: np.ndarray | None = None,
+                stride: int = 1) -> np.ndarray:
     """(3,) m in E: the move of the end-effector that brings the receptacle back to where the
     bottleneck image saw it, across ``axis_E``; along it, the live keypoint frame's origin in
     E against ``ref_origin_E`` (the stored one, ``inv(T_KE)``'s translation; this part goes
     through the believed T_EC in full, as the coarse stage does), or nothing when None.
 
     live_corners, ref_corners: (4, 2) px of the live box and the stored bottleneck box, same
-    camera; depth: (H, W) m, the live depth. Raises CoarseFailure when no plane fits."""
-    kf = keypoint_frame(live_corners, depth, calib.K)
+    camera; depth: (H, W) m, the live depth; stride: the plane's pixel stride
+    (:func:`~percept.control.ea_ctfvs_coarse.keypoint_frame`). Raises CoarseFailure when no plane fits."""
+    kf = keypoint_frame(live_corners, depth, calib.K, stride=stride)
     # the live frame's origin is the mean of its corners cast onto the face plane; the stored
     # corners are cast onto the same plane, so the two centres are the same construction
     P_ref = _plane_centre(ref_corners, kf.normal_C, kf.T_CK[:3, 3], calib)

@@ -82,18 +82,22 @@ def _rays(uv: np.ndarray, K: Intrinsics) -> np.ndarray:
 
 def keypoint_frame(corners: np.ndarray, depth: np.ndarray, K: Intrinsics, shrink: float = 0.8,
                    threshold_m: float = 0.002, min_points: int = 30,
-                   rng: np.random.Generator | None = None) -> KeypointFrame:
+                   rng: np.random.Generator | None = None, stride: int = 1) -> KeypointFrame:
     """The keypoint frame of a detected box (see the module text).
 
     corners: (4, 2) px in the image of ``depth`` (H, W) metres (0 = no return), whose
     intrinsics are ``K``. shrink: the plane is fitted to the box scaled by this about its
-    centre (its edges mix the face with the table). Raises :class:`CoarseFailure`."""
+    centre (its edges mix the face with the table). stride: only the pixels on every
+    ``stride``-th row and column take part (1: all). Raises :class:`CoarseFailure`."""
     c = np.asarray(corners, float).reshape(4, 2)
     if not np.all(np.isfinite(c)):
         raise CoarseFailure("box corners are not finite")
     H, W = depth.shape
     centre = c.mean(0)
     v, u = quad_pixels(centre + shrink * (c - centre), H, W)
+    if stride > 1:
+        on = (v % stride == 0) & (u % stride == 0)
+        v, u = v[on], u[on]
     keep = depth[v, u] > 0
     v, u = v[keep], u[keep]
     if len(u) < min_points:

@@ -56,7 +56,17 @@ class EaCtfvsConfig(ScriptConfig):
     correct the shift across the axis (refined box centre against the stored one) and the
     turn about it (``align_turn``: "ecc" image alignment, or "box" angle) at once
     (:mod:`percept.control.ea_ctfvs_align`; our addition; 0: off, the yaw stage above runs
-    instead); it ends once both are under ``align_tol_mm`` and ``yaw_tol_deg``."""
+    instead); it ends once both are under ``align_tol_mm`` and ``yaw_tol_deg``.
+    align_ecc_iterations: ECC's iteration cap in a look (most looks converge in far fewer; in a
+    probe of 12 looks a cap of 30 instead of 100 changed one turn by 0.09 deg and cut the
+    slowest from 22 to 8 ms). align_stride: the look's face plane is fitted to every
+    ``align_stride``-th pixel of the box in each direction (2: a quarter of the points).
+    track_box: when the hand has moved at most ``track_max_mm`` / ``track_max_deg`` since the
+    last box, the detector looks only in a ``track_window`` (h, w) px window of its 320 x 240
+    input centred on that box (its training crops' size), and over the whole frame when it finds
+    nothing there (our addition: the whole-frame detector takes 11 ms, half a look's time; the
+    refiner then runs as ever). Tracking by the refiner alone, its own output fed back, drifted
+    (README, EA-CTFVS timing)."""
 
     checkpoint_params = ("bottleneck", "detector", "refiner", "siamese")
 
@@ -88,6 +98,12 @@ class EaCtfvsConfig(ScriptConfig):
     align_refine: int = 0
     align_tol_mm: float = 0.1
     align_turn: str = "ecc"
+    align_ecc_iterations: int = 100
+    align_stride: int = 1
+    track_box: bool = False
+    track_max_mm: float = 3.5
+    track_max_deg: float = 3.5
+    track_window: tuple[int, int] = (128, 160)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -97,6 +113,8 @@ class EaCtfvsConfig(ScriptConfig):
             raise ValueError(f"gain must be in (0, 1], got {self.gain}")
         if self.polarity_check not in ("two_views", "turned_reference", "off"):
             raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
+        if self.align_ecc_iterations < 1 or self.align_stride < 1:
+            raise ValueError("align_ecc_iterations and align_stride must be >= 1")
         if self.align_turn not in ("ecc", "box"):
             raise ValueError(f"align_turn must be 'ecc' or 'box', got {self.align_turn!r}")
         if self.yaw_source not in ("image", "box"):

@@ -119,9 +119,9 @@ def judge(failure: str | None, seated: bool, physics_violation: bool) -> tuple[s
 
 def run_episode(job: EpisodeJob) -> dict:
     """Run one episode; never raises for episode-level faults (they become the record's failure)."""
-    from percept.control import TaskKnowledge, controller_class, make_controller
+    from percept.control import controller_class
     from percept.control.base import Action
-    from percept.eval.perturb import apply_effects
+    from percept.eval.episode_setup import start_episode
     from percept.sim.env import SimulationError
 
     t_wall = time.perf_counter()
@@ -134,21 +134,10 @@ def run_episode(job: EpisodeJob) -> dict:
     env = recorder = None
     failure = end = None
     try:
-        rng = np.random.default_rng([job.seed, 1])  # perturbation draws; the env uses ``seed`` itself
-        env_dict = deep_merge(job.task.env, job.controller.env)
-        env_dict, hooks = apply_effects(job.perturb.effects, env_dict, rng)
-        if job.controller.module:
-            import importlib
-
-            importlib.import_module(job.controller.module)
-        env = _make_env(env_dict)
-        for h in hooks:
-            h.before_reset(env, rng)
-        obs = env.reset(job.seed)
-        knowledge = TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance)
+        started = start_episode(job.task, job.controller, job.perturb, job.seed)
+        env, obs, hooks, rng = started.env, started.obs, started.hooks, started.rng
         cls = controller_class(job.controller.kind)
-        oracle_info = env.info if cls.requires_oracle else None
-        ctrl = make_controller(job.controller.kind, knowledge, job.controller.params, oracle_info=oracle_info)
+        ctrl = started.make_controller(oracle_info=env.info if cls.requires_oracle else None)
     except Exception as exc:  # noqa: BLE001
         failure = end = f"setup failed: {type(exc).__name__}: {exc}"
         ctrl = None

@@ -31,6 +31,7 @@ from percept.geometry.so3 import (
 )
 
 __all__ = [
+    "error_in_frame",
     "make_pose",
     "pose_from_pos_quat",
     "pose_to_pos_quat",
@@ -222,6 +223,15 @@ def pose_error(TA: np.ndarray, TB: np.ndarray) -> tuple[float, float]:
     TA, TB = _pose(TA, "TA"), _pose(TB, "TB")
     trans = float(np.linalg.norm(TA[:3, 3] - TB[:3, 3]))
     return trans, rotation_angle(TA[:3, :3] @ TB[:3, :3].T)
+
+
+def error_in_frame(T: np.ndarray, T_ref: np.ndarray, point: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Error of pose ``T`` against ``T_ref`` (same world frame), expressed in T_ref's axes:
+    (d (3,) m, the displacement of ``point`` (3,), fixed in the moving frame, given in its
+    coordinates, default the frame's origin; w (3,) rad, the rotation vector of inv(T_ref) T)."""
+    D = inv_pose(_pose(T_ref, "T_ref")) @ _pose(T, "T")
+    p = np.zeros(3) if point is None else np.asarray(point, float)
+    return D[:3, :3] @ p + D[:3, 3] - p, so3_log(D[:3, :3])
 
 
 def interpolate_pose(TA: np.ndarray, TB: np.ndarray, s: float) -> np.ndarray:

@@ -149,11 +149,26 @@ class BoxKeypointDetector(_Predictor):
     kind = "obb_keypoint"
 
     def __call__(self, rgb: np.ndarray, score_threshold: float | None = None, max_detections: int | None = None,
-                 camera_preset: str | None = None) -> list[Detection]:
+                 camera_preset: str | None = None, window: tuple[int, int, int, int] | None = None) -> list[Detection]:
+        """window (row, col, h, w) px: look only there (the network is convolutional; a model
+        trained on object crops, ``data.train_crop``, has seen windows of that size), for a
+        model that takes the image unresized; points still come back in the whole image's pixels."""
         x = self.prepare(rgb, camera_preset=camera_preset)
+        offset = np.zeros(2)
+        if window is not None:
+            r, c, h, w = (int(v) for v in window)
+            stride = int(self.model.config.stride)
+            if self.network_size != self.image_size:
+                raise ValueError(f"{self.path}: a window needs a model that takes the image unresized")
+            if h % stride or w % stride or r < 0 or c < 0 or r + h > x.shape[-2] or c + w > x.shape[-1]:
+                raise ValueError(f"window {window} must lie inside the {x.shape[-2]}x{x.shape[-1]} image, "
+                                 f"its size a multiple of the stride {stride}")
+            x, offset = x[..., r:r + h, c:c + w], np.array([c, r], np.float64)
         use_threads(self.threads)
         with torch.no_grad():
             dets = self.model.decode(self.model(x), score_threshold, max_detections)[0]
+        if window is not None:
+            return [Detection(d.class_id, d.score, d.corners + offset, d.keypoints + offset, d.visibility) for d in dets]
         return [Detection(d.class_id, d.score, self._scale_points(d.corners), self._scale_points(d.keypoints),
                           d.visibility) for d in dets]
 

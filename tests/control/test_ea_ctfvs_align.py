@@ -114,7 +114,7 @@ def test_an_align_look_shifts_and_turns_about_the_pivot_then_inserts(monkeypatch
     started = []
     c._start_insert = lambda obs: started.append(obs) or "insert"
     c._frame = lambda obs: SimpleNamespace(rgb=np.zeros((4, 4, 3), np.uint8), depth=np.ones((4, 4)))
-    c._detect = lambda rgb: np.zeros((4, 2))
+    c._detect = lambda rgb, T_BE=None: np.zeros((4, 2))
     T = make_pose(rot_z(0.3), [0.4, 0.1, 0.3])
     obs = SimpleNamespace(T_BE=T, t=0.0, calib={"hand": None})
     c._align(obs)
@@ -127,3 +127,61 @@ def test_an_align_look_shifts_and_turns_about_the_pivot_then_inserts(monkeypatch
     assert c._align(obs) == "insert"
     assert c._trace["align_turn_deg"] == [0.6, 0.02]
     assert c._trace["align_shift_mm"] == pytest.approx([np.hypot(0.5, 0.2), 0.02])
+
+
+@pytest.mark.parametrize("moved_mm, found_in_window, windowed, full_frame", [
+    (1.0, True, True, False),    # a small move: the detector looks in the window round the last box only
+    (5.0, True, False, True),    # the hand moved more than track_max_mm: the whole frame
+    (1.0, False, True, True),    # nothing in the window: the whole frame after all
+])
+def test_track_box_looks_in_a_window_round_the_last_box_after_a_small_move(moved_mm, found_in_window, windowed,
+                                                                           full_frame):
+    import percept.control.ea_ctfvs as E
+    from percept.models.obb_keypoint import Detection
+
+    box = np.array([[100.0, 100.0], [160.0, 100.0], [160.0, 125.0], [100.0, 125.0]])  # 320 x 240 px
+    windows = []
+
+    def detector(small, threshold, window=None):
+        windows.append(window)
+        if window is not None and not found_in_window:
+            return []
+        return [Detection(0, 0.9, box.copy(), box.copy(), np.full(4, 2))]
+
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg = E.EaCtfvsConfig()
+    c.detector, c.refiner, c.class_id = detector, None, 0
+    c._last_box, c.n_detector = None, 0
+    rgb = np.zeros((480, 640, 3), np.uint8)
+    T0 = make_pose(t=[0.3, 0.0, 0.2])
+    c._detect(rgb, T0)  # no last box: the whole frame
+    assert windows == [None] and c.n_detector == 1
+    windows.clear()
+    corners = c._detect(rgb, T0 @ make_pose(t=[1e-3 * moved_mm, 0.0, 0.0]))
+    np.testing.assert_allclose(corners, 2.0 * box)
+    assert (windows[0] is not None) is windowed and (None in windows) is full_frame
+    if windowed:  # (row, col, h, w) centred on the box (centre u 130, v 112.5), inside 320 x 240
+        assert windows[0] == (int(round(112.5 - 64)), 130 - 80, 128, 160)
+
+
+def test_the_detector_in_a_window_finds_the_whole_frames_box():
+    """On the stored bottleneck images (shipped detector): the window round the box finds it
+    within 3 px of the whole frame's box (320 x 240 px; the refiner then refines either, trained
+    on boxes jittered by 8 px); a window outside the image is refused."""
+    from pathlib import Path
+
+    from percept.control.ea_ctfvs_coarse import bin2
+    from percept.perception.learned import BoxKeypointDetector
+
+    root = Path(__file__).resolve().parents[2]
+    d = BoxKeypointDetector(root / "checkpoints/obb_keypoint.pt", "d435_wrist", threads=1)
+    demos = np.load(root / "demos/ea_ctfvs.npz")
+    for part in ("dsub_a1", "dsub_a2", "dsub_a3"):
+        small = bin2(demos[f"{part}/rgb"])
+        u, v = (demos[f"{part}/corners"] / 2).mean(0)
+        window = (int(round(v - 64)), int(round(u - 80)), 128, 160)
+        whole, win = d(small)[0], d(small, window=window)[0]
+        assert np.abs(win.corners - whole.corners).max() < 3.0, part
+        assert all(window[1] <= x <= window[1] + 160 for x in win.corners[:, 0])
+    with pytest.raises(ValueError, match="window"):
+        d(small, window=(200, 0, 128, 160))

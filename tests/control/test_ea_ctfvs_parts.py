@@ -48,6 +48,11 @@ def test_keypoint_frame_recovers_the_face_pose(tilt):
     exact = keypoint_frame(uv, scene(T_CF, noise=0.0)[0], K)
     np.testing.assert_allclose(exact.T_CK, T_CF, atol=1e-6)
     assert kf.inliers > 500
+    # stride 2 (the final alignment's looks): a quarter of the pixels, the same frame
+    half = keypoint_frame(uv, depth, K, stride=2)
+    assert 0.2 * kf.inliers < half.inliers < 0.3 * kf.inliers
+    np.testing.assert_allclose(half.T_CK[:3, 3], T_CF[:3, 3], atol=4e-4)
+    np.testing.assert_allclose(keypoint_frame(uv, scene(T_CF, noise=0.0)[0], K, stride=2).T_CK, T_CF, atol=1e-6)
 
 
 def test_keypoints_are_the_centre_and_two_edge_midpoints():

@@ -16,58 +16,48 @@ SHIPPED = [ROOT / "checkpoints/obb_keypoint.pt", ROOT / "checkpoints/obb_refine.
            ROOT / "demos/ea_ctfvs.npz"]
 
 
-def _error_in_bottleneck(T_BE: np.ndarray, T_BE_star: np.ndarray, point_E=np.zeros(3)) -> tuple[np.ndarray, np.ndarray]:
-    """(translation (3,) mm along E*'s axes of the point ``point_E`` (m, fixed in E; default its
-    origin), rotation vector (3,) deg in E*) of T_BE against E*."""
-    from percept.geometry.se3 import inv_pose
-    from percept.geometry.so3 import so3_log
+#: the phase changes at which the episode fixture records the error: coarse move settled, Siamese
+#: loop handed over to the final alignment, insertion started
+STAGES = {"coarse": ("coarse", "fine"), "fine": ("fine", "align"), "insert": ("align", "insert")}
 
-    D = inv_pose(T_BE_star) @ T_BE
-    return 1e3 * (D[:3, :3] @ point_E + D[:3, 3] - point_E), np.rad2deg(so3_log(D[:3, :3]))
+
+def _errors(T_BE: np.ndarray, T_star: np.ndarray, point_E=None) -> tuple[np.ndarray, np.ndarray]:
+    """(mm (3,), deg (3,)) of T_BE against E* in E*'s axes (error_in_frame)."""
+    from percept.geometry.se3 import error_in_frame
+
+    d, w = error_in_frame(T_BE, T_star, point_E)
+    return 1e3 * d, np.rad2deg(w)
 
 
 @pytest.fixture(scope="module")
 def episode():
-    """One ea_ctfvs episode (dsub_a1, 15 cm start, distractors, episode 0): the true E* error when
-    the coarse move has settled, when the Siamese loop hands over to the final alignment, and
-    when the insertion starts; and whether the plug seated."""
-    from percept.control import TaskKnowledge, make_controller
-    from percept.eval.catalog import Catalog
-    from percept.eval.perturb import apply_effects
-    from percept.eval.runner import _make_env, deep_merge, episode_seed
+    """One ea_ctfvs episode (dsub_a1, 15 cm start, distractors, episode 0, as eval.py runs it):
+    the true E* error at the start and at each of STAGES, at the pivot (``<stage>``) and at E's
+    origin (``<stage>_E``); whether the plug seated; the Siamese iterations."""
+    from percept.eval.episode_setup import open_episode
     from percept.sim.parts.poses import bottleneck_pose
 
     missing = [str(p) for p in SHIPPED if not p.is_file()]
     assert not missing, f"shipped files missing: {missing}"
-    cat = Catalog()
-    task, perturb = "dsub_a1", "alignment_15cm+distractors"
-    spec, t_spec, p_spec = cat.controller("ea_ctfvs"), cat.task(task), cat.perturb(perturb)
-    seed = episode_seed(0, task, 0)
-    env_dict, hooks = apply_effects(p_spec.effects, deep_merge(t_spec.env, spec.env), np.random.default_rng([seed, 1]))
-    env = _make_env(env_dict)
-    out = {"start": None, "coarse": None, "fine": None, "insert": None}
-    try:
-        for h in hooks:
-            h.before_reset(env, np.random.default_rng([seed, 1]))
-        obs = env.reset(seed)
-        ctrl = make_controller(spec.kind, TaskKnowledge(env.part, env.cfg.control_hz, env.cfg.scene.impedance), spec.params)
+    out: dict = {}
+    with open_episode("dsub_a1", "ea_ctfvs", "alignment_15cm+distractors", 0) as ep:
+        env, obs = ep.env, ep.obs
+        ctrl = ep.make_controller()
         ctrl.reset(obs)
         star = env.receptacle_pose() @ bottleneck_pose(env.part, ctrl.bn.height, 0.0)
-        out["start"] = _error_in_bottleneck(env.info().T_BE, star, ctrl.pivot_E)
+        out["start"] = _errors(env.info().T_BE, star, ctrl.pivot_E)
         for _ in range(int(60 * env.cfg.control_hz)):
             before = ctrl.phase
             act = ctrl.act(obs)
-            for key, (a, b) in {"coarse": ("coarse", "fine"), "fine": ("fine", "align"), "insert": ("align", "insert")}.items():
-                if out[key] is None and before == a and ctrl.phase == b:
-                    out[key] = _error_in_bottleneck(env.info().T_BE, star, ctrl.pivot_E)
-                    out[key + "_E"] = _error_in_bottleneck(env.info().T_BE, star)
+            for key, (a, b) in STAGES.items():
+                if key not in out and before == a and ctrl.phase == b:
+                    out[key] = _errors(env.info().T_BE, star, ctrl.pivot_E)
+                    out[key + "_E"] = _errors(env.info().T_BE, star)
             if act.done:
                 break
             obs = env.step(act.command)
         out["seated"] = bool(env.info().seated)
         out["iterations"] = ctrl.iteration
-    finally:
-        env.close()
     return out
 
 
@@ -83,13 +73,14 @@ def test_the_coarse_move_lands_inside_the_siamese_training_range(episode):
 @pytest.mark.slow
 def test_the_fine_loop_brings_the_hand_to_the_bottleneck_and_the_plug_seats(episode):
     """The Siamese loop keeps the receptacle where the bottleneck image has it (its pivot, 13.6 cm
-    below the tool-centre point, within a millimetre) and the hand inside the net's tilt range;
+    below the tool-centre point, within a millimetre across the axis, two along it) and the hand
+    inside the net's tilt range;
     the final alignment brings the pivot within 0.5 mm across the axis and every angle within
     0.5 deg (where Table 1's predefined move inserts); the plug then seats. Not asserted: that the
     Siamese loop alone reduces the tilt -- it does not (README, EA-CTFVS: it drifts 1 -> 3 deg)."""
     (tf, rf), (ti, ri) = episode["fine"], episode["insert"]
     assert episode["iterations"] >= 2
-    assert np.linalg.norm(tf) < 1.0, tf
+    assert np.linalg.norm(tf[:2]) < 1.0 and abs(tf[2]) < 2.0, tf  # z: 1 mm is a 0.45 % scale change to the net
     assert np.all(np.abs(rf) <= [10.0, 5.0, 5.0]), rf
     assert np.linalg.norm(ti[:2]) < 0.5 and np.all(np.abs(ri) < 0.5), (ti, ri)
     assert episode["seated"]

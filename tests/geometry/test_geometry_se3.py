@@ -118,6 +118,23 @@ def test_pose_error_known_values():
     assert trans == pytest.approx(np.sqrt(2) * 0.01) and rot == pytest.approx(0.3)
 
 
+def test_error_in_frame_gives_a_points_displacement_in_the_reference_axes():
+    from percept.geometry.se3 import error_in_frame
+
+    T_ref = make_pose(rot_z(np.pi / 2), [1.0, 2.0, 3.0])
+    # turned 0.01 rad about the reference's x through a point 0.1 m down its z: that point stays
+    pivot = np.array([0.0, 0.0, -0.1])
+    T = T_ref @ make_pose(t=pivot) @ make_pose(rot_x(0.01)) @ make_pose(t=-pivot)
+    d, w = error_in_frame(T, T_ref, pivot)
+    np.testing.assert_allclose(d, 0.0, atol=1e-15)
+    np.testing.assert_allclose(w, [0.01, 0.0, 0.0], atol=1e-15)
+    d0, _ = error_in_frame(T, T_ref)  # the origin swings by 0.1 m x 0.01 rad along the reference's -y
+    np.testing.assert_allclose(d0, [0.0, -0.001, 0.0], atol=5e-6)
+    d, w = error_in_frame(T_ref @ make_pose(t=[0.002, 0, 0]), T_ref)
+    np.testing.assert_allclose(d, [0.002, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(w, 0, atol=1e-15)
+
+
 def test_interpolate_pose():
     rng = np.random.default_rng(5)
     A, B = _random_pose(rng, max_angle=2.5), _random_pose(rng, max_angle=2.5)
