@@ -149,7 +149,7 @@ def test_track_box_looks_in_a_window_round_the_last_box_after_a_small_move(moved
         return [Detection(0, 0.9, box.copy(), box.copy(), np.full(4, 2))]
 
     c = object.__new__(E.EaCtfvsController)
-    c.cfg = E.EaCtfvsConfig()
+    c.cfg = E.EaCtfvsConfig(track_box=True)  # off by default
     c.detector, c.refiner, c.class_id = detector, None, 0
     c._last_box, c.n_detector = None, 0
     rgb = np.zeros((480, 640, 3), np.uint8)
