@@ -135,7 +135,8 @@ class EaCtfvsController:
         best = None
         window = self._track_window(small.shape[:2], T_BE)
         for win in ([window] if window is not None else []) + [None]:
-            dets = self.detector(small, self.cfg.score_threshold, window=win)
+            dets = (self.detector(small, self.cfg.score_threshold) if win is None
+                    else self.detector(small, self.cfg.score_threshold, window=win))
             if self.refiner is not None and dets:
                 dets = self.refiner(rgb, dets, small.shape[:2])
             best = select_box(dets, self.class_id, self.cfg.any_class)
