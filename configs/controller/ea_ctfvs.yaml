@@ -9,6 +9,9 @@ params:
   align_turn: ecc
   align_tol_mm: 0.1
   yaw_tol_deg: 0.05       # ends the looks with the shift (ECC turn: 0.06 deg median error at the bottleneck)
+  track_box: true          # after a small move the detector looks in a 160 x 128 window round the last box (11 -> 3 ms)
+  align_ecc_iterations: 30  # ECC's cap in a look (100: up to 22 ms, one turn of 12 changed by 0.09 deg)
+  align_stride: 2          # a look's face plane from a quarter of the box's depth pixels
   siamese: checkpoints/siamese_ei.pt
 env:
   obs_cameras: {hand: rgbd}
