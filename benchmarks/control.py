@@ -4,7 +4,8 @@ For each controller (default: ea_ctfvs, end_to_end) on the D-sub tasks, runs ``-
 episodes under a perturbation (default ``alignment_15cm+distractors``) and reports, from the
 controller's own calls (CPU, the networks on ``threads`` torch threads):
 
-* milliseconds per control step: ``detect_vision`` / ``register_vision`` (coarse perception:
+* milliseconds per control step, by wall clock and (``*_cpu``) by the process's CPU time (the
+  figure that holds on a shared or throttled machine): ``detect_vision`` / ``register_vision`` (coarse perception:
   detector + keypoint frame, or ICP), ``fine_vision`` (a servo step: detector + Siamese net),
   ``motion`` (steps that only move the set-point), median and p95, the first call of each
   (torch warm-up) left out;
@@ -89,18 +90,19 @@ def run(controller: str, task: str, perturb: str, episode: int, params: dict | N
         for _ in range(int(60 * env.cfg.control_hz)):
             phase_before = getattr(ctrl, "phase", "")
             n_vision = sum(len(v) for v in ctrl.trace().values())
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 act = ctrl.act(obs)
             except Exception as exc:  # noqa: BLE001 - a perception failure ends the episode
                 failure = f"{type(exc).__name__}: {exc}"
                 break
-            dt_ms = 1e3 * (time.perf_counter() - t0)
+            dt_ms, cpu_ms = 1e3 * (time.perf_counter() - t0), 1e3 * (time.process_time() - c0)
             key = "motion"
             if phase_before in ("detect", "register") or sum(len(v) for v in ctrl.trace().values()) > n_vision:
                 key = f"{phase_before}_vision"  # a step that ran the networks (or ICP)
             if key in seen or key == "motion":
                 ms.setdefault(key, []).append(dt_ms)
+                ms.setdefault(f"{key}_cpu", []).append(cpu_ms)
             seen.add(key)  # the first call of each vision kind warms torch up: not a control-rate figure
             for stage, (a, b) in STAGES.items():  # the true error at the net's pivot after each stage
                 if star is not None and stage not in stages and phase_before == a and getattr(ctrl, "phase", "") == b:
