@@ -132,25 +132,28 @@ class EaCtfvsController:
         ``track_box`` on, the detector looks only in a window around the last box when the hand
         has moved little since (config), and over the whole frame when it finds nothing there."""
         small = bin2(rgb)
-        best = None
         window = self._track_window(small.shape[:2], T_BE)
-        for win in ([window] if window is not None else []) + [None]:
-            dets = (self.detector(small, self.cfg.score_threshold) if win is None
-                    else self.detector(small, self.cfg.score_threshold, window=win))
-            if self.refiner is not None and dets:
-                dets = self.refiner(rgb, dets, small.shape[:2])
-            best = select_box(dets, self.class_id, self.cfg.any_class)
-            self.n_detector += win is None
-            if best is not None:
-                break
-        self._last_box = None if best is None else (best.corners.copy(), None if T_BE is None else T_BE.copy())
+        best = None if window is None else self._best_box(rgb, small, window)
+        if best is None:
+            best = self._best_box(rgb, small)
+            self.n_detector += 1
+        self._last_box = None if best is None or T_BE is None else (best.corners.copy(), T_BE.copy())
         return None if best is None else 2.0 * best.corners  # bin2 halved the pixels (continuous coordinates scale exactly)
+
+    def _best_box(self, rgb: np.ndarray, small: np.ndarray, window: tuple[int, int, int, int] | None = None):
+        """The selected Detection (320 x 240 px) of the detector on ``small`` (in ``window`` when
+        given) and the refiner on the full frame ``rgb``, or None."""
+        kw = {} if window is None else {"window": window}  # a plain detector callable takes no window
+        dets = self.detector(small, self.cfg.score_threshold, **kw)
+        if self.refiner is not None and dets:
+            dets = self.refiner(rgb, dets, small.shape[:2])
+        return select_box(dets, self.class_id, self.cfg.any_class)
 
     def _track_window(self, size: tuple[int, int], T_BE: np.ndarray | None) -> tuple[int, int, int, int] | None:
         """(row, col, h, w) of the detector's window around the last box (320 x 240 px), or None
         when tracking does not apply (off, no last box, or the hand moved too far since)."""
         c = self.cfg
-        if not c.track_box or T_BE is None or self._last_box is None or self._last_box[1] is None:
+        if not c.track_box or T_BE is None or self._last_box is None:
             return None
         corners, T_last = self._last_box
         d, a = pose_error(T_BE, T_last)

@@ -172,7 +172,7 @@ def bin2(image: np.ndarray) -> np.ndarray:
     if H % 2 or W % 2:
         raise ValueError(f"bin2 needs an even image size, got {H}x{W}")
     if a.dtype == np.uint8:
-        # integer sums: 20x faster than a float mean (7.6 ms -> 0.4 ms at 640 x 480, one core),
+        # integer sums: 7x faster than a float mean (7.6 ms -> 1.0 ms at 640 x 480, one core),
         # rounded half to even exactly as np.rint of the mean
         s = a[0::2, 0::2].astype(np.uint16)
         s += a[1::2, 0::2]

@@ -154,7 +154,7 @@ class BoxKeypointDetector(_Predictor):
         trained on object crops, ``data.train_crop``, has seen windows of that size), for a
         model that takes the image unresized; points still come back in the whole image's pixels."""
         x = self.prepare(rgb, camera_preset=camera_preset)
-        offset = np.zeros(2)
+        to_image = self._scale_points
         if window is not None:
             r, c, h, w = (int(v) for v in window)
             stride = int(self.model.config.stride)
@@ -164,13 +164,11 @@ class BoxKeypointDetector(_Predictor):
                 raise ValueError(f"window {window} must lie inside the {x.shape[-2]}x{x.shape[-1]} image, "
                                  f"its size a multiple of the stride {stride}")
             x, offset = x[..., r:r + h, c:c + w], np.array([c, r], np.float64)
+            to_image = lambda pts: pts + offset  # noqa: E731 - unresized: the window's origin only
         use_threads(self.threads)
         with torch.no_grad():
             dets = self.model.decode(self.model(x), score_threshold, max_detections)[0]
-        if window is not None:
-            return [Detection(d.class_id, d.score, d.corners + offset, d.keypoints + offset, d.visibility) for d in dets]
-        return [Detection(d.class_id, d.score, self._scale_points(d.corners), self._scale_points(d.keypoints),
-                          d.visibility) for d in dets]
+        return [Detection(d.class_id, d.score, to_image(d.corners), to_image(d.keypoints), d.visibility) for d in dets]
 
 
 class BoxRefiner(_Predictor):
