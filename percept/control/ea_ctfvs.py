@@ -151,12 +151,18 @@ class EaCtfvsController:
 
     def _track_window(self, size: tuple[int, int], T_BE: np.ndarray | None) -> tuple[int, int, int, int] | None:
         """(row, col, h, w) of the detector's window around the last box (320 x 240 px), or None
-        when tracking does not apply (off, no last box, or the hand moved too far since)."""
+        when tracking does not apply (off, no last box, or the hand moved the pivot too far or
+        turned too far since)."""
         c = self.cfg
         if not c.track_box or T_BE is None or self._last_box is None:
             return None
         corners, T_last = self._last_box
-        d, a = pose_error(T_BE, T_last)
+        # measured at the net's pivot (the receptacle as the hand sees it), not at E's origin: a
+        # turn about the pivot (the final alignment's first move, a few degrees) leaves the
+        # receptacle where the camera saw it, yet swings E's origin by 2.4 mm a degree
+        p = self.pivot_E
+        d = float(np.linalg.norm(T_BE[:3, :3] @ p + T_BE[:3, 3] - T_last[:3, :3] @ p - T_last[:3, 3]))
+        _, a = pose_error(T_BE, T_last)
         if 1e3 * d > c.track_max_mm or np.rad2deg(a) > c.track_max_deg:
             return None
         (H, W), (h, w) = size, c.track_window

@@ -155,6 +155,11 @@ class ObbKeypointNet(nn.Module):
 
     def forward(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         """(N, C, H, W) -> {heatmap, corners, keypoints, visibility}, maps (N, *, H/s, W/s)."""
+        f = self.neck_features(x)
+        return {k: head(f) for k, head in self.heads.items()}
+
+    def neck_features(self, x: torch.Tensor) -> torch.Tensor:
+        """(N, C, H, W) -> (N, 2 * width, H/s, W/s), the maps every head reads."""
         s = self.config.stride
         H, W = x.shape[-2:]
         if H % s or W % s:
@@ -172,8 +177,7 @@ class ObbKeypointNet(nn.Module):
                 f = F.interpolate(f, size=feats[i].shape[-2:], mode="bilinear", align_corners=False) + self.lateral[i - 1](feats[i])
             if f.shape[-2:] != size:  # stride 8: pool the stride-4 sum down
                 f = F.adaptive_avg_pool2d(f, size)
-        f = self.neck(f)
-        return {k: head(f) for k, head in self.heads.items()}
+        return self.neck(f)
 
     # -- training ---------------------------------------------------------------------------
     def encode_targets(self, labels: dict, image_size: tuple[int, int]) -> dict[str, torch.Tensor]:

@@ -97,9 +97,11 @@ def test_detector_equals_module_on_training_preprocessing(roots, tmp_path):
         np.testing.assert_array_equal(g.visibility, w.visibility)
 
 
-def test_detections_are_in_the_images_own_pixels(roots, tmp_path):
+def test_detections_are_in_the_images_own_pixels(roots, tmp_path, monkeypatch):
     """A network whose output is one known peak: the API returns its points in the 64 x 64
     image's pixels although the network ran at 32 x 16 (u scaled by 4, v by 2)."""
+    import percept.perception.learned as learned
+    monkeypatch.setattr(learned, "sparse_outputs", lambda model, x, k: model(x))  # the known maps below
     root = roots["obb_keypoints"]
     det = BoxKeypointDetector(checkpoint(tmp_path / "d.pt", "obb_keypoint", root, (32, 16)),
                               dataset_info(root)["camera_preset"])
