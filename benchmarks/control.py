@@ -46,14 +46,22 @@ ground truth (table / in hand), controller ms per step without the tracker.
 """
 from __future__ import annotations
 
-import argparse
-import json
-import time
+import os
 
-import numpy as np
-import yaml
+# one BLAS thread, as eval.py's workers run (percept/util/pool.py) and as "one CPU core" means:
+# with OpenBLAS's default two threads a loaded machine spent 2.6x the CPU time on the face
+# plane's RANSAC (14.5 against 5.5 ms), and the process CPU time counts both threads
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import percept  # noqa: F401  (MUJOCO_GL)
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+import percept  # noqa: E402,F401  (MUJOCO_GL)
 
 
 def _split_error(T: np.ndarray, goal: np.ndarray) -> tuple[float, float, float, float]:
@@ -202,7 +210,8 @@ def main() -> None:
             raise SystemExit(f"--set takes KEY=VALUE, got {kv!r}")
         k, v = kv.split("=", 1)
         overrides[k] = yaml.safe_load(v)
-    out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes, **({"set": overrides} if overrides else {})}
+    out: dict = {"perturb": a.perturb, "episodes_per_task": a.episodes, "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
+                 **({"set": overrides} if overrides else {})}
     for c in a.controllers:
         entry = {**{h: lambda c=c: hybrid_vs_entry(c, a.episodes) for h in HVS},
                  **{i: lambda c=c: insert_one_entry(c, a.episodes) for i in INSERT_ONE},

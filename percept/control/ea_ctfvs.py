@@ -131,11 +131,18 @@ class EaCtfvsController:
         ``any_class``), or None. T_BE: the measured hand pose of this frame; given, and
         ``track_box`` on, the detector looks only in a window around the last box when the hand
         has moved little since (config), and over the whole frame when it finds nothing there."""
-        small = bin2(rgb)
-        window = self._track_window(small.shape[:2], T_BE)
-        best = None if window is None else self._best_box(rgb, small, window)
+        size = (rgb.shape[0] // 2, rgb.shape[1] // 2)
+        window = self._track_window(size, T_BE)
+        best = None
+        if window is not None:
+            # the detector reads only the window's pixels (learned.py: a slice of the input, per-pixel
+            # scaling), so only they are binned: the same values, a quarter of bin2's 1.0 ms
+            r, c, h, w = window
+            small = np.zeros((*size, 3), np.uint8)
+            small[r:r + h, c:c + w] = bin2(rgb[2 * r:2 * (r + h), 2 * c:2 * (c + w)])
+            best = self._best_box(rgb, small, window)
         if best is None:
-            best = self._best_box(rgb, small)
+            best = self._best_box(rgb, bin2(rgb))
             self.n_detector += 1
         self._last_box = None if best is None or T_BE is None else (best.corners.copy(), T_BE.copy())
         return None if best is None else 2.0 * best.corners  # bin2 halved the pixels (continuous coordinates scale exactly)
@@ -151,18 +158,12 @@ class EaCtfvsController:
 
     def _track_window(self, size: tuple[int, int], T_BE: np.ndarray | None) -> tuple[int, int, int, int] | None:
         """(row, col, h, w) of the detector's window around the last box (320 x 240 px), or None
-        when tracking does not apply (off, no last box, or the hand moved the pivot too far or
-        turned too far since)."""
+        when tracking does not apply (off, no last box, or the hand moved too far since)."""
         c = self.cfg
         if not c.track_box or T_BE is None or self._last_box is None:
             return None
         corners, T_last = self._last_box
-        # measured at the net's pivot (the receptacle as the hand sees it), not at E's origin: a
-        # turn about the pivot (the final alignment's first move, a few degrees) leaves the
-        # receptacle where the camera saw it, yet swings E's origin by 2.4 mm a degree
-        p = self.pivot_E
-        d = float(np.linalg.norm(T_BE[:3, :3] @ p + T_BE[:3, 3] - T_last[:3, :3] @ p - T_last[:3, 3]))
-        _, a = pose_error(T_BE, T_last)
+        d, a = pose_error(T_BE, T_last)
         if 1e3 * d > c.track_max_mm or np.rad2deg(a) > c.track_max_deg:
             return None
         (H, W), (h, w) = size, c.track_window

@@ -61,14 +61,11 @@ class EaCtfvsConfig(ScriptConfig):
     probe of 12 looks a cap of 30 instead of 100 changed one turn by 0.09 deg and cut the
     slowest from 22 to 8 ms). align_stride: the look's face plane is fitted to every
     ``align_stride``-th pixel of the box in each direction (2: a quarter of the points).
-    track_box: when the hand has moved the Siamese pivot (the receptacle as the hand sees it) by
-    at most ``track_max_mm`` and turned by at most ``track_max_deg`` since the last box, the
-    detector looks only in a ``track_window`` (h, w) px window of its 320 x 240 input centred on
-    that box (its training crops' size), and over the whole frame when it finds nothing there
-    (our addition: the whole-frame detector takes 11 ms, half a look's time; the refiner then
-    runs as ever). At the pivot, not at E's origin: the final alignment starts with a turn of
-    up to ~5 deg about the pivot (the servo loop's tilt taken out), which leaves the receptacle
-    where the camera saw it. Tracking by the refiner alone, its own output fed back, drifted
+    track_box: when the hand has moved at most ``track_max_mm`` / ``track_max_deg`` since the
+    last box, the detector looks only in a ``track_window`` (h, w) px window of its 320 x 240
+    input centred on that box (its training crops' size), and over the whole frame when it finds
+    nothing there (our addition: the whole-frame detector takes 11 ms, half a look's time; the
+    refiner then runs as ever). Tracking by the refiner alone, its own output fed back, drifted
     (README, EA-CTFVS timing)."""
 
     checkpoint_params = ("bottleneck", "detector", "refiner", "siamese")
@@ -105,7 +102,7 @@ class EaCtfvsConfig(ScriptConfig):
     align_stride: int = 1
     track_box: bool = False
     track_max_mm: float = 3.5
-    track_max_deg: float = 6.0
+    track_max_deg: float = 3.5
     track_window: tuple[int, int] = (128, 160)
 
     def __post_init__(self) -> None:

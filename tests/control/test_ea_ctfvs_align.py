@@ -129,25 +129,12 @@ def test_an_align_look_shifts_and_turns_about_the_pivot_then_inserts(monkeypatch
     assert c._trace["align_shift_mm"] == pytest.approx([np.hypot(0.5, 0.2), 0.02])
 
 
-PIVOT_E = np.array([0.0, 0.0, -0.136])  # the net's pivot below the tool-centre point (m)
-
-
-def _about_pivot(deg: float, axis: int) -> np.ndarray:
-    R = (rot_x if axis == 0 else rot_z)(np.deg2rad(deg))
-    return make_pose(t=PIVOT_E) @ make_pose(R) @ make_pose(t=-PIVOT_E)
-
-
-@pytest.mark.parametrize("move, found_in_window, windowed, full_frame", [
-    (make_pose(t=[1e-3, 0.0, 0.0]), True, True, False),   # a small move: the window round the last box only
-    (make_pose(t=[5e-3, 0.0, 0.0]), True, False, True),   # the pivot moved more than track_max_mm: the whole frame
-    (make_pose(t=[1e-3, 0.0, 0.0]), False, True, True),   # nothing in the window: the whole frame after all
-    (_about_pivot(5.0, 0), True, True, False),            # a 5 deg tilt about the pivot moves E's origin 12 mm,
-                                                          # the receptacle not at all: the window
-    (_about_pivot(7.0, 2), True, False, True),            # turned past track_max_deg: the whole frame
-    (make_pose(rot_x(np.deg2rad(2.0))), True, False, True),
-                                                          # 2 deg about E's origin swings the pivot 4.7 mm
+@pytest.mark.parametrize("moved_mm, found_in_window, windowed, full_frame", [
+    (1.0, True, True, False),    # a small move: the detector looks in the window round the last box only
+    (5.0, True, False, True),    # the hand moved more than track_max_mm: the whole frame
+    (1.0, False, True, True),    # nothing in the window: the whole frame after all
 ])
-def test_track_box_looks_in_a_window_round_the_last_box_after_a_small_move(move, found_in_window, windowed,
+def test_track_box_looks_in_a_window_round_the_last_box_after_a_small_move(moved_mm, found_in_window, windowed,
                                                                            full_frame):
     import percept.control.ea_ctfvs as E
     from percept.models.obb_keypoint import Detection
@@ -164,13 +151,13 @@ def test_track_box_looks_in_a_window_round_the_last_box_after_a_small_move(move,
     c = object.__new__(E.EaCtfvsController)
     c.cfg = E.EaCtfvsConfig(track_box=True)  # off by default
     c.detector, c.refiner, c.class_id = detector, None, 0
-    c._last_box, c.n_detector, c.pivot_E = None, 0, PIVOT_E
+    c._last_box, c.n_detector = None, 0
     rgb = np.zeros((480, 640, 3), np.uint8)
     T0 = make_pose(t=[0.3, 0.0, 0.2])
     c._detect(rgb, T0)  # no last box: the whole frame
     assert windows == [None] and c.n_detector == 1
     windows.clear()
-    corners = c._detect(rgb, T0 @ move)
+    corners = c._detect(rgb, T0 @ make_pose(t=[1e-3 * moved_mm, 0.0, 0.0]))
     np.testing.assert_allclose(corners, 2.0 * box)
     assert (windows[0] is not None) is windowed and (None in windows) is full_frame
     if windowed:  # (row, col, h, w) centred on the box (centre u 130, v 112.5), inside 320 x 240
@@ -198,3 +185,35 @@ def test_the_detector_in_a_window_finds_the_whole_frames_box():
         assert all(window[1] <= x <= window[1] + 160 for x in win.corners[:, 0])
     with pytest.raises(ValueError, match="window"):
         d(small, window=(200, 0, 128, 160))
+
+
+def test_a_tracked_look_bins_only_the_window_and_finds_the_same_box():
+    """_detect with a window bins only the window's pixels of the 640 x 480 frame: the same
+    detection as the detector on the whole binned frame in that window (shipped detector)."""
+    from pathlib import Path
+
+    import percept.control.ea_ctfvs as E
+    from percept.control.ea_ctfvs_coarse import bin2
+    from percept.perception.learned import BoxKeypointDetector
+
+    root = Path(__file__).resolve().parents[2]
+    det = BoxKeypointDetector(root / "checkpoints/obb_keypoint.pt", "d435_wrist", threads=1)
+    demos = np.load(root / "demos/ea_ctfvs.npz")
+    seen = []
+    c = object.__new__(E.EaCtfvsController)
+    c.cfg = E.EaCtfvsConfig(track_box=True, any_class=True)
+    c.detector = lambda small, thr, window=None: seen.append(small) or det(small, thr, window=window)
+    c.refiner, c.class_id, c.n_detector = None, 0, 0
+    T = make_pose(t=[0.3, 0.0, 0.2])
+    for part in ("dsub_a1", "dsub_a3"):
+        rgb = demos[f"{part}/rgb"]
+        c._last_box, c.n_detector, seen[:] = None, 0, []
+        first = c._detect(rgb, T)  # no last box: the whole frame, binned whole
+        np.testing.assert_array_equal(seen[0], bin2(rgb))
+        r, col, h, w = c._track_window((240, 320), T)
+        tracked = c._detect(rgb, T)
+        assert c.n_detector == 1 and len(seen) == 2  # the second look stayed in the window
+        np.testing.assert_array_equal(seen[1][r:r + h, col:col + w], bin2(rgb)[r:r + h, col:col + w])
+        ref = det(bin2(rgb), c.cfg.score_threshold, window=(r, col, h, w))[0]
+        np.testing.assert_array_equal(tracked, 2.0 * ref.corners)
+        assert np.abs(tracked - first).max() < 6.0  # 640 x 480 px
