@@ -85,7 +85,7 @@ class HybridVSConfig:
     distance (m; the seed: 3 mm), None = the demo's. threads: torch threads of the U-Net.
     rz_refine_deg: hybrid law only, an addition to the seed: once the matched groove rotation
     is within this (deg), it is refined by registering the ring area of the desired image onto
-    the current one (:func:`~percept.perception.ring_features.refine_rotation`); 0 = the
+    the current one (:func:`~percept.perception.ring_rotation.refine_rotation`); 0 = the
     seed's groove angles only. rz_refine_on: which images are registered, "probability" (the
     segmenter's map: as robust to lighting as the mask) or "grey" (the colour images' mean:
     no better under fixed lighting, fooled by varied lighting).
@@ -223,7 +223,8 @@ class HybridVSBase:
     def error(self, f, depth: np.ndarray, K, rgb: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """The law's error (6,) of features ``f`` against the desired ones, and grooves matched
         (the hybrid law's rotation refined on ``rgb`` near convergence, ``rz_refine_deg``)."""
-        from percept.perception.ring_features import groove_points_3d, local_contrast, match_grooves, refine_rotation
+        from percept.perception.ring_features import groove_points_3d, match_grooves
+        from percept.perception.ring_rotation import local_contrast, refine_rotation
 
         if self.cfg.law == "hybrid":
             dz, n = match_grooves(f.groove_angles, self.des_f.groove_angles, near=self._rz_expected)

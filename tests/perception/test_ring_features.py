@@ -10,8 +10,8 @@ import pytest
 
 from percept.geometry.camera import Intrinsics, project
 from percept.geometry.so3 import rot_x, rot_y, rot_z
-from percept.perception.ring_features import (NoRing, FeatureConfig, match_grooves, refine_rotation, ring_features,
-                                              synthetic_ring, wrap)
+from percept.perception.ring_features import NoRing, FeatureConfig, match_grooves, ring_features, synthetic_ring, wrap
+from percept.perception.ring_rotation import refine_rotation
 
 ROOT = Path(__file__).resolve().parents[2]
 K = Intrinsics(321.3, 288.7, 96.0, 62.5, 192, 125)  # yan_gocator at scale 0.1 (non-square pixels)
