@@ -226,6 +226,8 @@ class DlrParticleFilterController:
             final = self.executor.index >= self.final_start and not retreating
             phase = "retreat" if retreating else ("path_final" if final else "path")
             self.target = step_toward(self.target, self.goal, self.dt, c.v_max, np.deg2rad(c.w_max_deg))
+            if c.lateral_force_max is not None:
+                self._clamp_lateral(obs, c.lateral_force_max)
             if final and c.release_in_hole_mm is not None and self._tip_H(obs)[2] <= -1e-3 * c.release_in_hole_mm:
                 self._release_lateral(obs)
             # End: the last frame commanded and the TCP at rest along the hole axis.
@@ -269,6 +271,19 @@ class DlrParticleFilterController:
         d = obs.T_BE[:3, 3] - self.target[:3, 3]
         self.target = self.target.copy()
         self.target[:3, 3] += d - (self.up @ d) * self.up
+
+    def _clamp_lateral(self, obs: Observation, force_max: float) -> None:
+        """Shorten the set-point's offset across the hole axis from the measured compliance
+        centre (the tip under the nominal grasp, or the TCP) so that the lateral spring force,
+        stiffness_t (world axes) times that offset, is at most force_max (N); the axial part of
+        the offset and the orientation stay commanded."""
+        c_E = np.zeros(3) if self.centre_E is None else self.centre_E
+        d = self.target[:3, :3] @ c_E + self.target[:3, 3] - (obs.T_BE[:3, :3] @ c_E + obs.T_BE[:3, 3])
+        lat = d - (self.up @ d) * self.up
+        f = float(np.linalg.norm(np.asarray(self.cfg.stiffness_t, float) * lat))
+        if f > force_max:
+            self.target = self.target.copy()
+            self.target[:3, 3] -= (1.0 - force_max / f) * lat
 
     def trace(self) -> dict[str, list[float]]:
         return {k: list(v) for k, v in self._trace.items()}

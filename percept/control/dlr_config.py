@@ -69,7 +69,12 @@ class DlrConfig:
     sigma_force / sigma_normal: FilterParams' (N). retreat_after_s / retreat_max: no path
     progress this long (s) before the last segment sends the hand back to its start pose to
     re-localise the hole by the camera, then the path restarts, at most retreat_max times
-    (:mod:`percept.control.dlr_retreat`, our addition; None: off)."""
+    (:mod:`percept.control.dlr_retreat`, our addition; None: off). lateral_force_max: on the path,
+    the set-point's offset across the hole axis from the measured compliance centre (the peg
+    tip, or the TCP) is clamped so that the lateral spring force stays at most this many N
+    (our addition; None: off): when the estimate jumps by millimetres at first contact, the
+    set-point otherwise runs ahead of a peg the walls hold, and 5000 N/m x 4-5 mm presses the
+    peg sideways with 20-27 N, which turns it in the fingers."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -119,6 +124,7 @@ class DlrConfig:
     sigma_normal: float = 8.0
     retreat_after_s: float | None = None
     retreat_max: int = 1
+    lateral_force_max: float | None = None
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -133,7 +139,8 @@ class DlrConfig:
             raise ConfigError(f"dlr_pf.retreat_after_s must be > 0 or null, got {self.retreat_after_s}")
         if self.friction_mu is not None and not self.friction_mu >= 0:
             raise ConfigError(f"dlr_pf.friction_mu must be >= 0 or null, got {self.friction_mu}")
-        for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm", "settle_tilt_stiffness"):
+        for name in ("max_speed_mm_s", "reinit_px", "release_in_hole_mm", "settle_tilt_stiffness",
+                     "lateral_force_max"):
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")

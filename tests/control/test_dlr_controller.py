@@ -153,3 +153,23 @@ def test_settling_on_the_floor_stops_the_overlay_and_softens_the_tilt(knowledge,
         assert np.allclose(cmd.stiffness_r, (300.0, 300.0, 50.0) if wiggles else (10.0, 10.0, 50.0))
     with pytest.raises(ConfigError, match="settle_tilt_stiffness"):
         make_controller("dlr_pf", knowledge, {"settle_tilt_stiffness": 0.0})
+
+
+def test_lateral_force_clamp_shortens_only_the_offset_across_the_axis(knowledge):
+    """lateral_force_max: the set-point's offset across the hole axis from the measured peg tip
+    is cut so that stiffness_t x offset <= the limit; its axial part and its orientation stay."""
+    ctrl = make_controller("dlr_pf", knowledge, {"lateral_force_max": 10.0})
+    ctrl.reset(_obs(0.0, np.zeros((120, 160, 3), np.uint8)))
+    obs = _obs(0.0, np.zeros((120, 160, 3), np.uint8))
+    obs.T_BE = make_pose(np.eye(3), [0.012, -0.001, 0.045])
+    R = obs.T_BE[:3, :3]
+    ctrl.target = make_pose(R, [0.012 + 0.004, -0.001 - 0.003, 0.030])  # 5 mm across = 25 N at 5000 N/m
+    ctrl._clamp_lateral(obs, 10.0)
+    assert np.allclose(ctrl.target[:3, 3], [0.012 + 0.0016, -0.001 - 0.0012, 0.030])  # 2 mm = 10 N
+    assert np.allclose(ctrl.target[:3, :3], R)
+    before = make_pose(R, [0.012 + 0.0012, -0.001 - 0.0009, 0.030])  # 1.5 mm = 7.5 N: left alone
+    ctrl.target = before.copy()
+    ctrl._clamp_lateral(obs, 10.0)
+    assert np.allclose(ctrl.target, before)
+    with pytest.raises(ConfigError, match="lateral_force_max"):
+        make_controller("dlr_pf", knowledge, {"lateral_force_max": 0.0})
