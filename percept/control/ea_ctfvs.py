@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from percept.control.base import Action, ScriptedInsertion, TaskKnowledge, register_controller
-from percept.control.ea_ctfvs_align import box_shift_E, ecc_turn_deg
+from percept.control.ea_ctfvs_align import box_shift_E, damp_tilt, ecc_turn_deg
 from percept.control.ea_ctfvs_bottleneck import Bottleneck, load_bottleneck
 from percept.control.ea_ctfvs_coarse import CoarseFailure, bin2, keypoint_frame, polarity_check
 from percept.control.ea_ctfvs_config import EaCtfvsConfig
@@ -272,7 +272,8 @@ class EaCtfvsController:
             self.phase, self.yaw_steps = "yaw", 0
             return self._yaw(obs)
         f = c.gain * scale
-        D = off.T_delta if f == 1 else interpolate_pose(np.eye(4), off.T_delta, f)
+        D = damp_tilt(off.T_delta, self.pivot_E, c.servo_tilt_gain)
+        D = D if f == 1 else interpolate_pose(np.eye(4), D, f)
         self.goal = obs.T_BE @ D
         self.iteration += 1
         self._reached_at = None

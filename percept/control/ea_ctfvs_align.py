@@ -103,3 +103,27 @@ def ecc_turn_deg(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndar
 
 
 __all__ = ["box_shift_E", "ecc_turn_deg"]
+
+
+def damp_tilt(D: np.ndarray, pivot_E: np.ndarray, gain: float) -> np.ndarray:
+    """(4, 4) a servo move D (in E) with the tilt of its rotation (the swing off E's z axis,
+    the tool axis) scaled by ``gain`` in [0, 1] and its turn about that axis kept, and with
+    the pivot point ``pivot_E`` (E, m) moved exactly as D moves it. gain 1 returns D; gain 0
+    keeps only the net's translation of the pivot and its yaw."""
+    from percept.geometry.so3 import mat_to_quat, quat_mul, quat_to_mat, so3_exp, so3_log
+
+    if gain == 1.0:
+        return np.asarray(D, float).copy()
+    R = np.asarray(D, float)[:3, :3]
+    q = mat_to_quat(R)  # (w, x, y, z)
+    tw = np.array([q[0], 0.0, 0.0, q[3]])
+    n = float(np.linalg.norm(tw))
+    tw = np.array([1.0, 0.0, 0.0, 0.0]) if n < 1e-12 else tw / n  # a half-turn tilt: no twist defined
+    R_twist = quat_to_mat(tw)
+    R_swing = R @ R_twist.T  # R = R_swing R_twist
+    R_new = so3_exp(gain * so3_log(R_swing)) @ R_twist
+    p = np.asarray(pivot_E, float)
+    out = np.eye(4)
+    out[:3, :3] = R_new
+    out[:3, 3] = R @ p + np.asarray(D, float)[:3, 3] - R_new @ p  # the pivot lands where D puts it
+    return out

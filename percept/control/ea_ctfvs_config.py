@@ -18,7 +18,12 @@ class EaCtfvsConfig(ScriptConfig):
     ``end_to_end``). score_threshold: detector score to accept a box. detect_attempts: frames
     tried before giving up. t_threshold (m), r_threshold_deg: Algorithm 2's stop test on the
     predicted offset. max_iterations: servo moves at most. gain: fraction of each predicted
-    offset applied (the seed: 1). settle_s: wait after a set-point is reached before the next
+    offset applied (the seed: 1). servo_tilt_gain: fraction of the tilt of each predicted
+    rotation (its swing off the tool axis) applied, the turn about the tool axis kept and the
+    Siamese pivot moved as predicted (:func:`~percept.control.ea_ctfvs_align.damp_tilt`; 1, the
+    seed's, applies the net's rotation as it is; our option: near the bottleneck the net's roll
+    and pitch are barely better than predicting zero, and 15 small biased steps tilted the
+    hand 3-4.6 deg about the pivot, which the final alignment's turn then takes out). settle_s: wait after a set-point is reached before the next
     image (s); settle_tol: the measured pose must also be within this (m) of the set-point.
     v_servo, w_servo: speed limits of the coarse and servo moves (m/s, rad/s). threads: torch
     threads of the networks (None: torch's default). polarity_check: after the coarse move,
@@ -82,6 +87,7 @@ class EaCtfvsConfig(ScriptConfig):
     r_threshold_deg: float = 0.15
     max_iterations: int = 15
     gain: float = 1.0
+    servo_tilt_gain: float = 1.0
     settle_s: float = 0.25
     settle_tol: float = 2e-4
     v_servo: float = 0.1
@@ -111,6 +117,8 @@ class EaCtfvsConfig(ScriptConfig):
             raise ValueError("max_iterations must be >= 0 and detect_attempts >= 1")
         if not 0 < self.gain <= 1:
             raise ValueError(f"gain must be in (0, 1], got {self.gain}")
+        if not 0 <= self.servo_tilt_gain <= 1:
+            raise ValueError(f"servo_tilt_gain must be in [0, 1], got {self.servo_tilt_gain}")
         if self.polarity_check not in ("two_views", "turned_reference", "off"):
             raise ValueError(f"polarity_check must be 'two_views', 'turned_reference' or 'off', got {self.polarity_check!r}")
         if self.align_ecc_iterations < 1 or self.align_stride < 1:

@@ -217,3 +217,30 @@ def test_a_tracked_look_bins_only_the_window_and_finds_the_same_box():
         ref = det(bin2(rgb), c.cfg.score_threshold, window=(r, col, h, w))[0]
         np.testing.assert_array_equal(tracked, 2.0 * ref.corners)
         assert np.abs(tracked - first).max() < 6.0  # 640 x 480 px
+
+
+def test_damp_tilt_scales_the_swing_keeps_the_yaw_and_the_pivot_motion():
+    """damp_tilt: gain 1 is the move itself; gain 0 leaves a pure turn about E's z (the move's
+    twist) with the pivot moved where the move puts it; gain 0.5 halves the tool axis' tilt."""
+    from percept.control.ea_ctfvs_align import damp_tilt
+    from percept.geometry.so3 import mat_to_quat, rot_y
+
+    def twist_deg(M):  # the swing-twist decomposition's turn about z
+        q = mat_to_quat(M[:3, :3])
+        return np.degrees(2 * np.arctan2(q[3], q[0]))
+
+    def tilt_deg(M):
+        return np.degrees(np.arccos(np.clip(M[2, 2], -1.0, 1.0)))
+
+    pivot = np.array([0.0, 0.06, -0.136])
+    R = rot_z(np.deg2rad(2.0)) @ rot_x(np.deg2rad(3.0)) @ rot_y(np.deg2rad(-1.5))
+    D = make_pose(R, [0.4e-3, -0.3e-3, 0.2e-3])
+    target = D[:3, :3] @ pivot + D[:3, 3]
+    assert np.allclose(damp_tilt(D, pivot, 1.0), D)
+    assert tilt_deg(D) > 3.0
+    for g in (0.0, 0.5):
+        Dg = damp_tilt(D, pivot, g)
+        assert np.allclose(Dg[:3, :3] @ pivot + Dg[:3, 3], target, atol=1e-12)  # the pivot goes where D sends it
+        assert abs(tilt_deg(Dg) - g * tilt_deg(D)) < 1e-6
+        assert abs(twist_deg(Dg) - twist_deg(D)) < 1e-9
+    assert np.allclose(damp_tilt(D, pivot, 0.0)[:3, :3], rot_z(np.deg2rad(twist_deg(D))))
