@@ -23,7 +23,8 @@ class EaCtfvsConfig(ScriptConfig):
     Siamese pivot moved as predicted (:func:`~percept.control.ea_ctfvs_align.damp_tilt`; 1, the
     seed's, applies the net's rotation as it is; our option: near the bottleneck the net's roll
     and pitch are barely better than predicting zero, and 15 small biased steps tilted the
-    hand 3-4.6 deg about the pivot, which the final alignment's turn then takes out). settle_s: wait after a set-point is reached before the next
+    hand 3-4.6 deg about the pivot, which the final alignment's turn then takes out; with 0 the
+    pivot ended 0.74 instead of 0.47 mm off and the final error was no better, see the README). settle_s: wait after a set-point is reached before the next
     image (s); settle_tol: the measured pose must also be within this (m) of the set-point.
     v_servo, w_servo: speed limits of the coarse and servo moves (m/s, rad/s). threads: torch
     threads of the networks (None: torch's default). polarity_check: after the coarse move,
