@@ -5,6 +5,7 @@ Reports show mm and degrees; records already carry those units.
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -217,7 +218,11 @@ def _band(series: list[list[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray
     M = np.full((len(series), n), np.nan)
     for i, s in enumerate(series):
         M[i, : min(n, len(s))] = s[:n]
-    return np.nanmedian(M, axis=0), np.nanpercentile(M, 25, axis=0), np.nanpercentile(M, 75, axis=0)
+    # traces hold NaN where a value does not exist yet (no blob, no filter): an iteration with
+    # none in any episode gives NaN, which the plot leaves blank, not a warning for the user
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmedian(M, axis=0), np.nanpercentile(M, 25, axis=0), np.nanpercentile(M, 75, axis=0)
 
 
 def _trace_row(name: str) -> int:

@@ -75,3 +75,17 @@ def test_report_lists_failures_and_draws_cell_traces(tmp_path):
     report = (tmp_path / "report.md").read_text()
     assert "## Failures (2 of 5 episodes)" in report and report.count("): not_seated") == 2
     assert "trace_t_oracle_none.png" in report and Path(tmp_path / "plots" / "trace_t_oracle_none.png").exists()
+
+
+def test_trace_band_leaves_iterations_without_values_blank_and_silent():
+    """A trace iteration with NaN in every episode (no blob yet) is NaN in the band, no warning."""
+    import warnings
+
+    import numpy as np
+
+    from percept.eval.report import _band
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        med, q1, q3 = _band([[np.nan, 1.0, 2.0], [np.nan, 3.0, 4.0]])
+    assert np.isnan(med[0]) and np.allclose(med[1:], [2.0, 3.0]) and np.allclose(q1[1:], [1.5, 2.5])
