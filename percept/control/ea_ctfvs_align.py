@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from percept.control.ea_ctfvs_coarse import CoarseFailure, _rays, keypoint_frame
+from percept.geometry.so3 import mat_to_quat, phi_scale, quat_to_mat
 from percept.sim.observation import CameraCalib
 
 
@@ -102,16 +103,11 @@ def ecc_turn_deg(live_rgb: np.ndarray, ref_rgb: np.ndarray, ref_corners: np.ndar
     return float(np.rad2deg(np.arctan2(warp[1, 0], warp[0, 0])))
 
 
-__all__ = ["box_shift_E", "ecc_turn_deg"]
-
-
 def damp_tilt(D: np.ndarray, pivot_E: np.ndarray, gain: float) -> np.ndarray:
     """(4, 4) a servo move D (in E) with the tilt of its rotation (the swing off E's z axis,
     the tool axis) scaled by ``gain`` in [0, 1] and its turn about that axis kept, and with
     the pivot point ``pivot_E`` (E, m) moved exactly as D moves it. gain 1 returns D; gain 0
     keeps only the net's translation of the pivot and its yaw."""
-    from percept.geometry.so3 import mat_to_quat, quat_mul, quat_to_mat, so3_exp, so3_log
-
     if gain == 1.0:
         return np.asarray(D, float).copy()
     R = np.asarray(D, float)[:3, :3]
@@ -121,9 +117,13 @@ def damp_tilt(D: np.ndarray, pivot_E: np.ndarray, gain: float) -> np.ndarray:
     tw = np.array([1.0, 0.0, 0.0, 0.0]) if n < 1e-12 else tw / n  # a half-turn tilt: no twist defined
     R_twist = quat_to_mat(tw)
     R_swing = R @ R_twist.T  # R = R_swing R_twist
-    R_new = so3_exp(gain * so3_log(R_swing)) @ R_twist
+    R_new = phi_scale(R_swing, gain) @ R_twist
     p = np.asarray(pivot_E, float)
     out = np.eye(4)
     out[:3, :3] = R_new
     out[:3, 3] = R @ p + np.asarray(D, float)[:3, 3] - R_new @ p  # the pivot lands where D puts it
     return out
+
+
+__all__ = ["box_shift_E", "damp_tilt", "ecc_turn_deg"]
+
