@@ -12,6 +12,7 @@ defaults:
 experiment: train   # a name: the default out folder is outputs/train/<experiment>
 out: null           # null = outputs/train/<experiment>
 resume: auto        # auto | true | false
+init: null          # a percept checkpoint (model.pt) of the same model to start from (warm start)
 seed: null          # seed_everything (default 0)
 optim:
   lr: null          # AdamW step size (default 1e-3)

@@ -104,6 +104,34 @@ def test_resume_does_not_restart(roots, tmp_path, monkeypatch):
     assert steps == [2, 3] and res.global_step == 4
 
 
+def test_init_warm_starts_from_a_percept_checkpoint(roots, tmp_path, monkeypatch):
+    """init= loads the given model.pt's weights before the first step (and records it); a
+    checkpoint of another kind or other constructor arguments is refused, naming what differs."""
+    from percept.models.checkpoint import CheckpointError
+    from percept.models.training import modules
+
+    first = train(config("unet_ring", roots["ring_seg"], tmp_path / "a"))
+    src = load_model(first.checkpoint)
+    seen = []
+    orig = modules.SegModule.training_step
+
+    def spy(self, b, i):
+        if not seen:
+            seen.append({k: v.detach().clone() for k, v in self.net.state_dict().items()})
+        return orig(self, b, i)
+
+    monkeypatch.setattr(modules.SegModule, "training_step", spy)
+    res = train(config("unet_ring", roots["ring_seg"], tmp_path / "b", f"init={first.checkpoint}"))
+    assert all(torch.equal(seen[0][k], v) for k, v in src.state_dict().items())
+    rec = load_model(res.checkpoint).meta.extra["init_from"]
+    assert rec["path"] == str(first.checkpoint) and rec["training_command"] == "pytest unet_ring"
+    with pytest.raises(ConfigError, match="base_channels"):
+        train(config("unet_ring", roots["ring_seg"], tmp_path / "c", f"init={first.checkpoint}", "model.base_channels=3"))
+    det = train(config("obb_keypoint", roots["obb_keypoints"], tmp_path / "d"))
+    with pytest.raises(CheckpointError, match="expected 'unet'"):
+        train(config("unet_ring", roots["ring_seg"], tmp_path / "e", f"init={det.checkpoint}"))
+
+
 def test_splits_never_share_a_source_image(roots):
     s = split_indices(50, 0.2, 0.1, seed=3)
     assert sum(len(v) for v in s.values()) == 50 and len(np.unique(np.concatenate(list(s.values())))) == 50

@@ -158,7 +158,9 @@ class TrainConfig:
     resume: "auto" (continue from out/checkpoints/last.ckpt when it exists), true (it must
     exist), false (start afresh; an existing last.ckpt is an error, so nothing is overwritten
     by accident). seed: ``seed_everything``. command: the exact command line (recorded in the
-    checkpoint)."""
+    checkpoint). init: a percept checkpoint (model.pt) of the same model and constructor
+    arguments whose weights start the run (a warm start: the optimiser and schedule start
+    afresh; a resumed run continues from its Lightning checkpoint and ignores init)."""
 
     model_name: str
     model: Any
@@ -170,6 +172,7 @@ class TrainConfig:
     resume: Any = "auto"
     seed: int = 0
     command: str = ""
+    init: str | None = None
 
     def __post_init__(self) -> None:
         if self.resume not in ("auto", True, False):
@@ -182,7 +185,7 @@ class TrainConfig:
         return DATA_KIND[self.model_name]
 
 
-_TOP = {"experiment", "model", "data", "trainer", "optim", "out", "resume", "seed", "command"}
+_TOP = {"experiment", "model", "data", "trainer", "optim", "out", "resume", "seed", "command", "init"}
 
 
 def train_config_from_dict(values: Mapping[str, Any]) -> TrainConfig:

@@ -30,7 +30,7 @@ import yaml
 
 from percept.data.readers import DatasetReader
 from percept.models.base import MODELS
-from percept.models.checkpoint import CheckpointMeta, save_checkpoint
+from percept.models.checkpoint import CheckpointMeta, load_model, save_checkpoint
 from percept.models.siamese import receptacle_pivot
 from percept.models.training.config import TrainConfig, train_config_to_dict
 from percept.models.training.data import PerceptDataModule, dataset_info, round_size
@@ -121,6 +121,30 @@ def _loggers(cfg: TrainConfig, out: Path) -> list:
     return loggers
 
 
+def warm_start(cfg: TrainConfig, module: pl.LightningModule) -> dict | None:
+    """Load the weights of the percept checkpoint ``cfg.init`` into ``module.net``; returns
+    what the new checkpoint records of it (None without init). Raises CheckpointError for a
+    file of another kind, ConfigError where its constructor arguments differ from the run's
+    (naming the keys)."""
+    if cfg.init is None:
+        return None
+    src = load_model(cfg.init, expect_kind=cfg.model_name)
+    mine, theirs = to_plain(module.net.config), to_plain(src.config)
+    diff = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+    if diff:
+        raise ConfigError(f"init={cfg.init}: its model differs from this run's in {diff} "
+                          f"({', '.join(f'{k}: {theirs.get(k)!r} vs {mine.get(k)!r}' for k in diff)})")
+    module.net.load_state_dict(src.state_dict(), strict=True)
+    return init_record(cfg.init, src.meta)
+
+
+def init_record(path: str, m: CheckpointMeta) -> dict:
+    """What a checkpoint records of the checkpoint ``path`` (meta ``m``) it was warm-started from."""
+    return {"path": str(path), "training_command": m.training_command, "dataset_checksum": m.dataset_checksum,
+            "epochs": m.extra.get("epochs"), "wall_s": m.extra.get("wall_s_this_session"),
+            "init": m.extra.get("init_from")}
+
+
 def resume_point(cfg: TrainConfig, out: Path) -> Path | None:
     last = out / "checkpoints" / "last.ckpt"
     if cfg.resume is True and not last.is_file():
@@ -159,6 +183,8 @@ def train(cfg: TrainConfig) -> TrainResult:
     dm = data_module(cfg, info)
     module = build_module(cfg, dm)
     resumed = resume_point(cfg, out)
+    init = (warm_start(cfg, module) if resumed is None
+            else init_record(cfg.init, load_model(cfg.init).meta) if cfg.init else None)
     (out / "config.yaml").write_text(yaml.safe_dump(train_config_to_dict(cfg), sort_keys=False))
     # without a validation split there is nothing to rank epochs by: the best is the last
     has_val = cfg.data.val_fraction > 0 and cfg.trainer.limit_val_batches != 0
@@ -182,7 +208,8 @@ def train(cfg: TrainConfig) -> TrainResult:
                          "split_seed": cfg.data.split_seed},
                "epochs": int(trainer.current_epoch), "global_step": int(trainer.global_step),
                "best_lightning_checkpoint": Path(best).name if best else "",
-               "wall_s_this_session": round(time.time() - t0, 1), "seed": cfg.seed})
+               "wall_s_this_session": round(time.time() - t0, 1), "seed": cfg.seed,
+               **({"init_from": init} if init else {})})
     path = save_checkpoint(out / "model.pt", net, meta)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True))
     return TrainResult(out, path, metrics, int(trainer.global_step), int(trainer.current_epoch), resumed,
