@@ -38,7 +38,8 @@ Trace (one entry per act call; filter values repeat between filter steps): the e
 ``est_x/y/z_mm`` (world), the weighted sample spread ``spread_x/y/z_mm``, ``path_index``,
 ``d_T_mm`` / ``d_R_deg``, ``blob_u/v_px`` (NaN when none), ``filter_ms``, ``n_eff`` and the
 measured contact force on the peg ``fx/fy/fz_N`` (world; the filter's tactile input) and the
-rigid-contact estimate ``est_rigid_x/y/z_mm`` (StepReport.estimate_rigid; reported, not followed).
+rigid-contact estimate ``est_rigid_x/y/z_mm`` (StepReport.estimate_rigid; reported, not followed) and ``beta``, the likelihood's tempering
+exponent (1 without ``min_ess_fraction``).
 """
 from __future__ import annotations
 
@@ -56,7 +57,8 @@ from percept.strict import ConfigError
 
 TRACE_KEYS = ("est_x_mm", "est_y_mm", "est_z_mm", "spread_x_mm", "spread_y_mm", "spread_z_mm", "path_index",
               "d_T_mm", "d_R_deg", "blob_u_px", "blob_v_px", "filter_ms", "n_eff", "vel_x_mm_s", "vel_y_mm_s",
-              "reinit", "fx_N", "fy_N", "fz_N", "est_rigid_x_mm", "est_rigid_y_mm", "est_rigid_z_mm", "retreat")
+              "reinit", "fx_N", "fy_N", "fz_N", "est_rigid_x_mm", "est_rigid_y_mm", "est_rigid_z_mm", "retreat",
+              "beta")
 
 
 def _wave(amp, freq, t: float) -> np.ndarray:
@@ -122,7 +124,7 @@ class DlrParticleFilterController:
                               sigma_x=(0.0, sv, 0.0, sv, 0.0, 0.0), feature_H=feature, clear_blob=c.clear_blob,
                               max_speed=None if c.max_speed_mm_s is None else 1e-3 * c.max_speed_mm_s,
                               reinit_px=c.reinit_px, friction_mu=c.friction_mu,
-                              sigma_force=c.sigma_force, sigma_normal=c.sigma_normal)
+                              sigma_force=c.sigma_force, sigma_normal=c.sigma_normal, min_ess=c.min_ess_fraction)
         # The filter's own random stream: fixed per config seed and start pose (reproducible).
         seed = (c.seed, *np.round(1e6 * obs.T_BE[:3, 3]).astype(np.int64).tolist())
         return ParticleFilter.for_part(self.part, self.cam, params, R_BH=self.R_BH, seed=abs(hash(seed)) % (2 ** 32))
@@ -191,7 +193,7 @@ class DlrParticleFilterController:
         self.last.update(est_x_mm=1e3 * est[0], est_y_mm=1e3 * est[1], est_z_mm=1e3 * est[2],
                          spread_x_mm=1e3 * spr[0], spread_y_mm=1e3 * spr[1], spread_z_mm=1e3 * spr[2],
                          filter_ms=rep.ms, n_eff=rep.n_eff, vel_x_mm_s=1e3 * rep.velocity[0],
-                         vel_y_mm_s=1e3 * rep.velocity[1], reinit=float(rep.reinitialised))
+                         vel_y_mm_s=1e3 * rep.velocity[1], reinit=float(rep.reinitialised), beta=rep.beta)
         if self.n_filter >= c.start_step:
             if self.retreat is not None and self.retreat.active:
                 seen = uv is not None or not self.pf.params.uses_visual

@@ -74,7 +74,8 @@ class DlrConfig:
     tip, or the TCP) is clamped so that the lateral spring force stays at most this many N
     (our addition; None: off): when the estimate jumps by millimetres at first contact, the
     set-point otherwise runs ahead of a peg the walls hold, and 5000 N/m x 4-5 mm presses the
-    peg sideways with 20-27 N, which turns it in the fingers."""
+    peg sideways with 20-27 N, which turns it in the fingers. min_ess_fraction: the filter's
+    likelihood tempering (FilterParams.min_ess; None: off, the seed's full update)."""
 
     likelihood: str = "visual_tactile"
     camera: str = "dlr"
@@ -125,6 +126,7 @@ class DlrConfig:
     retreat_after_s: float | None = None
     retreat_max: int = 1
     lateral_force_max: float | None = None
+    min_ess_fraction: float | None = None
 
     def __post_init__(self) -> None:
         from percept.perception.particle_filter import LIKELIHOODS
@@ -144,6 +146,8 @@ class DlrConfig:
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise ConfigError(f"dlr_pf.{name} must be > 0 or null, got {v}")
+        if self.min_ess_fraction is not None and not 0 < self.min_ess_fraction <= 1:
+            raise ConfigError(f"dlr_pf.min_ess_fraction must be in (0, 1] or null, got {self.min_ess_fraction}")
         if self.compliance_centre not in ("tip", "tcp"):
             raise ConfigError(f"dlr_pf.compliance_centre must be 'tip' or 'tcp', got {self.compliance_centre!r}")
         if self.blob_feature not in ("far_wall", "origin"):

@@ -34,7 +34,7 @@ Options beyond the seed (``FilterParams``; off by default, on in ``dlr_pf``): ``
 (the point the detector actually measures, the far wall, instead of H), ``clear_blob`` (a
 blob away from the peg is not explained away by the occlusion rule), ``max_speed`` (a bound on
 the sample velocities), ``reinit_px`` (sensor resetting from a blob no sample explains),
-``miss_likelihood`` and ``clip_z_band``.
+``miss_likelihood``, ``clip_z_band`` and ``min_ess`` (likelihood tempering).
 """
 from __future__ import annotations
 
@@ -70,6 +70,34 @@ def systematic_resample(weights: np.ndarray, rng: np.random.Generator) -> np.nda
     cdf[-1] = 1.0
     u = (rng.random() + np.arange(n)) / n
     return np.minimum(np.searchsorted(cdf, u, side="right"), n - 1)
+
+
+def effective_size(w: np.ndarray) -> float:
+    """Effective sample size 1 / sum(w^2) of normalised weights ``w`` (N,)."""
+    return float(1.0 / np.sum(w ** 2))
+
+
+def tempered_weights(log_w: np.ndarray, min_ess: float, iters: int = 30) -> tuple[np.ndarray, float]:
+    """(normalised weights (N,), beta): ``normalise(beta * log_w)`` with beta = 1 when that
+    keeps an effective sample size of at least ``min_ess`` samples, else the largest beta in
+    (0, 1) that does, by bisection (the size grows as beta falls: at beta -> 0 every sample
+    with a finite log weight counts equally). Samples at -inf stay at zero weight."""
+    w = normalise_log_weights(log_w)
+    if effective_size(w) >= min_ess:
+        return w, 1.0
+    finite = np.isfinite(log_w)
+    if finite.sum() <= min_ess:  # not even equal weights over the finite ones reach it
+        lo = 0.0
+    else:
+        lo, hi = 0.0, 1.0
+        for _ in range(iters):
+            mid = 0.5 * (lo + hi)
+            if effective_size(normalise_log_weights(mid * log_w)) >= min_ess:
+                lo = mid
+            else:
+                hi = mid
+    beta = max(lo, 1e-12)
+    return normalise_log_weights(np.where(finite, beta * log_w, -np.inf)), beta
 
 
 def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:
@@ -272,7 +300,8 @@ class ParticleFilter:
             ll, n_occ = self.visual_log_likelihood(uv, T_BO)
             log_w += ll
         # Bootstrap filter: resampled every step, so the prior weights are uniform.
-        w = normalise_log_weights(log_w)
+        w, beta = (normalise_log_weights(log_w), 1.0) if p.min_ess is None \
+            else tempered_weights(log_w, p.min_ess * len(log_w))
         P = self.x
         mean = w @ P
         var = w @ (P - mean) ** 2
@@ -289,7 +318,7 @@ class ParticleFilter:
         self.x = self.x[idx].copy()
         self.log_w = np.zeros(len(self.x))
         return StepReport(t=self.t, estimate=est, estimate_rigid=rigid, velocity=mean[1::2].copy(),
-                          spread=np.sqrt(var[0::2]), n_eff=float(1.0 / np.sum(w ** 2)),
+                          spread=np.sqrt(var[0::2]), n_eff=effective_size(w), beta=beta,
                           visual_used=visual_used, tactile_used=tactile_used, blob_lost=blob_lost,
                           n_occluded=n_occ, n_bridge=n_bridge, n_invalid=n_invalid,
                           ms=(time.perf_counter() - t0) * 1e3, reinitialised=bool(reinit))

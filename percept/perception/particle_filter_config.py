@@ -52,6 +52,13 @@ class FilterParams:
     robot's push, which the penalty stiffness predicts only loosely (1 mm of virtual penetration
     is 25 N), while whether there is a contact and which way it pushes is what the wrist
     sensor tells reliably (sigma_force, also the no-contact residual).
+    min_ess: likelihood tempering, beyond the seed (None: off). When a step's weights would
+    leave an effective sample size below ``min_ess * n_samples``, its log-likelihood is scaled
+    by the largest beta in (0, 1] that keeps it there (bisection; :func:`tempered_weights`), so
+    one step moves the samples only part of the way to what that measurement alone says. Why:
+    after seconds with the hole hidden by the peg the samples spread 10-20 mm laterally, and the
+    first wall contacts then leave one sample with all the weight (n_eff 1.0), a different one
+    at each step, so the estimate jumped 10-18 mm between steps while the peg stood at the hole.
     """
 
     n_samples: int = 320
@@ -76,6 +83,7 @@ class FilterParams:
     reinit_px: float | None = None
     friction_mu: float | None = None
     sigma_normal: float = 5.0
+    min_ess: float | None = None
 
     def __post_init__(self) -> None:
         if self.likelihood not in LIKELIHOODS:
@@ -90,6 +98,8 @@ class FilterParams:
             raise ConfigError(f"FilterParams.reinit_px must be > 0 or None, got {self.reinit_px}")
         if self.friction_mu is not None and not self.friction_mu >= 0:
             raise ConfigError(f"FilterParams.friction_mu must be >= 0 or None, got {self.friction_mu}")
+        if self.min_ess is not None and not 0 < self.min_ess <= 1:
+            raise ConfigError(f"FilterParams.min_ess must be in (0, 1] or None, got {self.min_ess}")
         if np.asarray(self.feature_H, float).shape != (3,):
             raise ConfigError(f"FilterParams.feature_H must be 3 numbers (m), got {self.feature_H}")
         if not 0 < self.miss_likelihood <= 1:
@@ -124,7 +134,8 @@ class StepReport:
     wanted but there was no detection. reinitialised: the samples were drawn anew from the
     blob (``FilterParams.reinit_px``). n_occluded: samples whose visual likelihood was 1.
     n_bridge: samples moved to a bridge point. n_invalid: samples in the invalid class.
-    n_eff: effective sample size before resampling. ms: wall time of the step.
+    n_eff: effective sample size before resampling. ms: wall time of the step. beta: the
+    exponent the step's log-likelihood was tempered with (1: none; ``FilterParams.min_ess``).
     estimate_rigid: (3,) the estimate of a rigid contact, beyond the seed: when the measured
     contact force pushes the peg mostly up the hole axis (within 60 deg, at least
     ``TOUCH_MIN_FORCE_N``), the weighted mean moved along that axis until the peg's end face
@@ -150,6 +161,7 @@ class StepReport:
     ms: float
     reinitialised: bool = False
     estimate_rigid: np.ndarray | None = None
+    beta: float = 1.0
 
 
 __all__ = ["LIKELIHOODS", "TOUCH_MIN_FORCE_N", "FilterParams", "StepReport"]

@@ -12,8 +12,10 @@ from percept.perception.particle_filter import (
     ParticleFilter,
     PinholeCamera,
     contact_wrench_in_peg,
+    effective_size,
     normalise_log_weights,
     systematic_resample,
+    tempered_weights,
 )
 from percept.sim.parts import dlr
 from percept.strict import ConfigError
@@ -55,6 +57,42 @@ def test_systematic_resampling_is_normalised_and_unbiased():
     assert np.allclose(counts / 2000, 50 * w, atol=0.05)
     # all -inf (every sample impossible) falls back to uniform instead of NaN
     assert np.allclose(normalise_log_weights(np.full(4, -np.inf)), 0.25)
+
+
+def test_tempered_weights_keep_the_effective_size_and_the_order():
+    rng = np.random.default_rng(1)
+    log_w = -0.5 * ((rng.normal(0, 1, 320) - 1.5) / 0.05) ** 2  # a measurement far sharper than the spread
+    assert effective_size(normalise_log_weights(log_w)) < 8
+    w, beta = tempered_weights(log_w, 32.0)
+    assert 0 < beta < 1 and effective_size(w) == pytest.approx(32.0, rel=1e-3) and w.sum() == pytest.approx(1.0)
+    assert np.array_equal(np.argsort(w, kind="stable"), np.argsort(log_w, kind="stable"))  # same ranking, milder
+    assert np.allclose(w, normalise_log_weights(beta * log_w))
+    # a step that already keeps enough samples is not touched
+    mild = -0.5 * rng.normal(0, 0.5, 320) ** 2
+    w2, b2 = tempered_weights(mild, 32.0)
+    assert b2 == 1.0 and np.array_equal(w2, normalise_log_weights(mild))
+    # impossible samples stay impossible, however far the tempering goes
+    hard = np.r_[0.0, -1.0, np.full(318, -np.inf)]
+    w3, b3 = tempered_weights(hard, 32.0)
+    assert np.all(w3[2:] == 0) and w3[:2].sum() == pytest.approx(1.0) and b3 < 1e-6
+
+
+def test_min_ess_tempers_a_filter_step(pf_part, pf_camera):
+    """With min_ess the step keeps at least that share of the samples effective (beta < 1 is
+    reported); without it the same step collapses onto a few samples."""
+    hole = HOLE0
+    uv = pf_camera.project(hole[None])[0]
+    out = {}
+    for m in (None, 0.2):
+        pf = ParticleFilter.for_part(pf_part, pf_camera, FilterParams(min_ess=m, sigma_force=0.5), seed=2)
+        pf.initialise_from_detection(uv + 40.0, 0.0)  # 40 px off: the samples spread around the wrong place
+        tip = hole + [0.0, 0.0, -0.002]  # 2 mm into the hole: a contact only samples near the truth explain
+        w = np.zeros(6)
+        out[m] = pf.step(0.2, _peg(tip), w, uv)
+    assert out[None].n_eff < 0.2 * 320 and out[None].beta == 1.0
+    assert out[0.2].n_eff == pytest.approx(0.2 * 320, rel=1e-3) and out[0.2].beta < 1.0
+    with pytest.raises(ConfigError, match="min_ess"):
+        FilterParams(min_ess=0.0)
 
 
 def test_bridge_test_draws_samples_into_the_narrow_passage(pf_part):
