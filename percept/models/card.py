@@ -103,6 +103,16 @@ def _dataset_line(root: str | None) -> str:
             f"camera preset {cam.get('preset')} at {meta['intrinsics']['width']}x{meta['intrinsics']['height']}")
 
 
+def _warm_line(init: dict | None) -> str:
+    """The card's note on a warm start (train.py ``init=``): whose weights this run began from."""
+    if not init:
+        return ""
+    wall = init.get("wall_s")
+    took = f", {init.get('epochs')} epochs in {wall / 60:.1f} min" if wall else ""
+    return (f"\n- **Warm start**: began from the weights of `{init.get('path')}` (trained by `{init.get('training_command')}`"
+            f"{took}; its dataset checksum `{str(init.get('dataset_checksum'))[:16]}...`): the total training is both runs")
+
+
 def write_card(run: str | Path, name: str, shifted: str | None = None, out: str | Path = "checkpoints",
                max_mb: float = 10.0, note: str = "", near: str | None = None) -> Path:
     """Copy ``run/model.pt`` to ``out/<name>.pt`` and write ``out/<name>.md`` (see module doc)."""
@@ -152,7 +162,7 @@ def write_card(run: str | Path, name: str, shifted: str | None = None, out: str 
 - **Input**: camera preset `{meta.camera_preset}`, {meta.input_size[0]} x {meta.input_size[1]} px (H x W), {meta.in_channels} channels
 - **Training data**: {_dataset_line(data_root)}; dataset checksum `{meta.dataset_checksum[:16]}...`
 - **Command**: `{meta.training_command}`
-- **Wall time**: {t[-1] / 60 if t else float('nan'):.1f} min to the last validation epoch ({len(v)} epochs; time axis {how})
+- **Wall time**: {t[-1] / 60 if t else float('nan'):.1f} min to the last validation epoch ({len(v)} epochs; time axis {how}){_warm_line(meta.extra.get("init_from"))}
 - **Machine**: {platform.machine()} CPU, {os.cpu_count()} cores, torch {torch.__version__}, Python {platform.python_version()}; no GPU
 - **File**: `{dst.name}`, {size_mb:.2f} MB; written {_dt.date.today().isoformat()}
 

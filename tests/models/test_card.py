@@ -34,3 +34,11 @@ def test_card_copies_the_checkpoint_and_states_its_figures(run, tmp_path):
 def test_card_refuses_an_oversized_checkpoint(run, tmp_path):
     with pytest.raises(ValueError, match="over the"):
         write_card(run[0], "big", out=tmp_path, max_mb=1e-6)
+
+
+def test_card_of_a_warm_started_run_names_the_run_it_began_from(run, tmp_path):
+    out_dir, root = run
+    warm = train(config("unet_ring", root, tmp_path / "warm", f"init={out_dir / 'model.pt'}"))
+    text = write_card(warm.out, "unet_warm", out=tmp_path / "ship").read_text()
+    assert "**Warm start**" in text and str(out_dir / "model.pt") in text and "pytest unet_ring" in text
+    assert "**Warm start**" not in write_card(out_dir, "unet_cold", out=tmp_path / "ship").read_text()
