@@ -38,8 +38,8 @@ Trace (one entry per act call; filter values repeat between filter steps): the e
 ``est_x/y/z_mm`` (world), the weighted sample spread ``spread_x/y/z_mm``, ``path_index``,
 ``d_T_mm`` / ``d_R_deg``, ``blob_u/v_px`` (NaN when none), ``filter_ms``, ``n_eff`` and the
 measured contact force on the peg ``fx/fy/fz_N`` (world; the filter's tactile input) and the
-rigid-contact estimate ``est_rigid_x/y/z_mm`` (StepReport.estimate_rigid; reported, not followed) and ``beta``, the likelihood's tempering
-exponent (1 without ``min_ess_fraction``).
+rigid-contact estimate ``est_rigid_x/y/z_mm`` (StepReport.estimate_rigid; reported, not followed)
+and ``beta``, the likelihood's tempering exponent (1 without ``min_ess_fraction``).
 """
 from __future__ import annotations
 

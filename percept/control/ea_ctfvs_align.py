@@ -126,4 +126,3 @@ def damp_tilt(D: np.ndarray, pivot_E: np.ndarray, gain: float) -> np.ndarray:
 
 
 __all__ = ["box_shift_E", "damp_tilt", "ecc_turn_deg"]
-

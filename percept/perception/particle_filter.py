@@ -96,8 +96,8 @@ def tempered_weights(log_w: np.ndarray, min_ess: float, iters: int = 30) -> tupl
                 lo = mid
             else:
                 hi = mid
-    beta = max(lo, 1e-12)
-    return normalise_log_weights(np.where(finite, beta * log_w, -np.inf)), beta
+    beta = max(lo, 1e-12)  # > 0, so -inf log weights stay -inf
+    return normalise_log_weights(beta * log_w), beta
 
 
 def normalise_log_weights(log_w: np.ndarray) -> np.ndarray:

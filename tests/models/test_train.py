@@ -125,6 +125,10 @@ def test_init_warm_starts_from_a_percept_checkpoint(roots, tmp_path, monkeypatch
     assert all(torch.equal(seen[0][k], v) for k, v in src.state_dict().items())
     rec = load_model(res.checkpoint).meta.extra["init_from"]
     assert rec["path"] == str(first.checkpoint) and rec["training_command"] == "pytest unet_ring"
+    # resumed, the run keeps saying where it began (from the file's meta, without rebuilding it)
+    again = train(config("unet_ring", roots["ring_seg"], tmp_path / "b", f"init={first.checkpoint}", "trainer.max_epochs=2"))
+    assert again.resumed_from is not None
+    assert load_model(again.checkpoint).meta.extra["init_from"]["path"] == str(first.checkpoint)
     with pytest.raises(ConfigError, match="base_channels"):
         train(config("unet_ring", roots["ring_seg"], tmp_path / "c", f"init={first.checkpoint}", "model.base_channels=3"))
     det = train(config("obb_keypoint", roots["obb_keypoints"], tmp_path / "d"))

@@ -30,7 +30,7 @@ import yaml
 
 from percept.data.readers import DatasetReader
 from percept.models.base import MODELS
-from percept.models.checkpoint import CheckpointMeta, load_model, save_checkpoint
+from percept.models.checkpoint import CheckpointMeta, load_model, read_checkpoint, save_checkpoint
 from percept.models.siamese import receptacle_pivot
 from percept.models.training.config import TrainConfig, train_config_to_dict
 from percept.models.training.data import PerceptDataModule, dataset_info, round_size
@@ -184,7 +184,7 @@ def train(cfg: TrainConfig) -> TrainResult:
     module = build_module(cfg, dm)
     resumed = resume_point(cfg, out)
     init = (warm_start(cfg, module) if resumed is None
-            else init_record(cfg.init, load_model(cfg.init).meta) if cfg.init else None)
+            else init_record(cfg.init, read_checkpoint(cfg.init)["meta"]) if cfg.init else None)
     (out / "config.yaml").write_text(yaml.safe_dump(train_config_to_dict(cfg), sort_keys=False))
     # without a validation split there is nothing to rank epochs by: the best is the last
     has_val = cfg.data.val_fraction > 0 and cfg.trainer.limit_val_batches != 0
